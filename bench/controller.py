@@ -30,7 +30,6 @@ from controller import STRATEGIES, HumanState, Observation, RobotState, make_con
 from controller.critics import CriticData, build_critic  # noqa: E402
 from controller.dynamics import Trajectories  # noqa: E402
 from controller.prediction import predict_constant_velocity  # noqa: E402
-from controller.strategies import encounter_human  # noqa: E402
 
 SETTINGS = {"paper": {"samples": 250, "horizon": 10, "dt": 0.3}, "nav2": {"samples": 2000, "horizon": 56, "dt": 0.05}}
 
@@ -128,11 +127,11 @@ def baseline_controller(strategy: str, setting: dict):
         sc = ours._scene(obs, obs.humans)
         choice = ours.strategy.choose(sc)
         state = torch.tensor([[h.x, h.y, h.vx, h.vy] for h in obs.humans])
-        pred = predict_constant_velocity(state[:, :2], state[:, 2:], horizon, dt)
+        pred = torch.from_numpy(predict_constant_velocity(state[:, :2].numpy(), state[:, 2:].numpy(), horizon, dt))
         context.update(
             hx=pred[..., 0], hy=pred[..., 1], hvx=state[:, 2], hvy=state[:, 3],
             intents=torch.as_tensor(choice.positions, dtype=torch.float32) if len(choice.positions) else None,
-            g_star=choice.g_star, start=sc.robot_start, addressed=encounter_human(sc) is not None,
+            g_star=choice.g_star, start=sc.robot_start, addressed=sc.encounter is not None,
             side=_tensor_or_none(choice.side),
             side_weight=_tensor_or_none(choice.side_weight),
         )

@@ -87,20 +87,14 @@ def check_inattention(inattention: float) -> None:
         raise ValueError(f"inattention (lambda) must be a number > 0 (inf allowed), got {inattention!r}")
 
 
-def probability_of(costs: list[torch.Tensor], index: int, inattention: float) -> torch.Tensor:
-    """P(g = g_index) from per-intent cost tensors of equal shape, without stacking them.
+def probability_of(costs: torch.Tensor, index: int, inattention: float) -> torch.Tensor:
+    """P(g = g_index) from costs stacked intent-first, shape (G, ...), returning shape (...).
 
     Uses P_i = 1 / sum_j exp((C_i - C_j)/lambda): every exponent is a cost difference, so lambda -> 0+
-    gives exactly 0 or 1 (ties 1/n) and lambda = inf gives 1/n, with no overflow to NaN. This is the
-    form the legibility critic evaluates over (K, T) rollouts, where stacking and a softmax over a short
-    last axis would cost more than the arithmetic.
+    gives exactly 0 or 1 (ties 1/n) and lambda = inf gives 1/n, with no overflow to NaN. This is the form
+    the legibility critic evaluates over (G, K, T) rollouts: reducing over a short leading axis is an
+    elementwise pass, where a softmax over a short last axis is many times slower.
     """
-    if not 0 <= index < len(costs):
-        raise ValueError(f"index must be in [0, {len(costs) - 1}], got {index!r}")
-    own = costs[index]
-    total = torch.ones_like(own)
-    scale = _scale(inattention)
-    for j, other in enumerate(costs):
-        if j != index:
-            total = total + torch.exp((own - other) * scale)
-    return total.reciprocal()
+    if not 0 <= index < costs.shape[0]:
+        raise ValueError(f"index must be in [0, {costs.shape[0] - 1}], got {index!r}")
+    return (costs[index] - costs).mul_(_scale(inattention)).exp_().sum(dim=0).reciprocal_()

@@ -16,7 +16,7 @@ from controller.hallway import PAPER_HALLWAY, Hallway
 from controller.mission import Mission
 from controller.mppi import MPPI
 from controller.prediction import predict_constant_velocity
-from controller.strategies import STRATEGIES, IntentChoice, Scene, encounter_human, lane_of_side, make_strategy
+from controller.strategies import STRATEGIES, IntentChoice, Scene, lane_of_side, make_strategy
 from controller.types import Command, Debug, HumanState, Observation, Phase
 
 
@@ -24,6 +24,10 @@ def step_weights(horizon: int) -> torch.Tensor:
     """w_k = (T - k) / (1.5 T), k = 0..T-1: the paper's (10 - k)/15 for T = 10, the same decay otherwise."""
     k = torch.arange(horizon, dtype=torch.float32)
     return (horizon - k) / (1.5 * horizon)
+
+
+def _float_tensor(values: np.ndarray | None) -> torch.Tensor | None:
+    return None if values is None else torch.from_numpy(np.asarray(values, dtype=np.float32))
 
 
 def _finite(*values: float) -> bool:
@@ -53,6 +57,14 @@ class Controller:
         self.solver = MPPI(config.mppi, config.limits)
         self.mission = Mission(config.mission, hallway, config.limits)
         self._weights = step_weights(config.mppi.horizon)
+        # J = a_F * J_F + a_L * J_L as one product of coefficients and the stacked terms, with and without
+        # the legibility term (it is off when no human is ahead).
+        on = [c for c in self.functional if c.enabled]
+        a_f, a_l = config.legibility.a_functional, config.legibility.a_legibility
+        self._functional_terms = (on, torch.full((len(on),), a_f))
+        self._legible_terms = None
+        if self.legible is not None and self.legible.enabled:
+            self._legible_terms = ([*on, self.legible], torch.tensor([a_f] * len(on) + [a_l]))
         self._step_times = np.arange(1, config.mppi.horizon + 1) * config.mppi.dt
         self._last_solve_t: float | None = None
         self._last = Command.zero()
@@ -139,7 +151,8 @@ class Controller:
         cost = self._cost_function(humans, choice, scene)
         result = self.solver.solve(obs.robot.x, obs.robot.y, obs.robot.yaw, cost)
         command = Command(result.v, result.omega)  # the solver returns controls clamped to the limits
-        side = self._plan_side(result.plan_states, scene)
+        plan = result.plan_states.numpy()
+        side = self._plan_side(plan, scene)
         lane = choice.lane or (lane_of_side(1 if side == "right" else -1, scene.dest_end) if side else None)
         debug = Debug(
             strategy=cfg.strategy,
@@ -152,7 +165,7 @@ class Controller:
             passing_side=side,
             lane=lane,
             cost_breakdown=result.breakdown,
-            plan=result.plan_states.numpy(),
+            plan=plan,
             rollouts=result.top_states.numpy(),
             rollout_costs=result.top_costs.numpy(),
             events=tuple(events),
@@ -163,24 +176,22 @@ class Controller:
     def _cost_function(self, humans: tuple[HumanState, ...], choice: IntentChoice, scene: Scene):
         cfg = self.config
         horizon, dt = cfg.mppi.horizon, cfg.mppi.dt
-        if humans:
-            state = torch.tensor([[h.x, h.y, h.vx, h.vy] for h in humans])
-            predicted = predict_constant_velocity(state[:, :2], state[:, 2:], horizon, dt)
-            hx, hy, hvx, hvy = predicted[..., 0], predicted[..., 1], state[:, 2], state[:, 3]
-        else:
-            hx = hy = torch.zeros(0, horizon)
-            hvx = hvy = torch.zeros(0)
-        intents = torch.as_tensor(choice.positions, dtype=torch.float32) if len(choice.positions) else None
-        side = torch.as_tensor(choice.side, dtype=torch.float32) if choice.side is not None else None
-        side_weight = None if choice.side_weight is None else torch.as_tensor(choice.side_weight, dtype=torch.float32)
-        a_f, a_l = cfg.legibility.a_functional, cfg.legibility.a_legibility
-        functional = [c for c in self.functional if c.enabled]
+        state = np.array([[h.x, h.y, h.vx, h.vy] for h in humans], dtype=np.float32).reshape(-1, 4)
+        predicted = torch.from_numpy(predict_constant_velocity(state[:, :2], state[:, 2:], horizon, dt))
+        velocity = torch.from_numpy(state[:, 2:])
+        hx, hy, hvx, hvy = predicted[..., 0], predicted[..., 1], velocity[:, 0], velocity[:, 1]
+        intents = _float_tensor(choice.positions) if len(choice.positions) else None
+        side, side_weight = _float_tensor(choice.side), _float_tensor(choice.side_weight)
         # Legibility speaks to the person this traversal meets; once they are behind the robot it is off.
-        addressed = encounter_human(scene) is not None
-        legible = self.legible if self.legible is not None and self.legible.enabled and addressed else None
+        addressed = scene.encounter is not None and self._legible_terms is not None
+        critics, coefficients = self._legible_terms if addressed else self._functional_terms
+        names = tuple(c.name for c in critics)
         goal = self.mission.destination
 
         def cost(controls: torch.Tensor, traj: Trajectories):
+            if not critics:
+                nothing = torch.zeros(controls.shape[0])
+                return nothing, names, nothing.new_zeros(0, controls.shape[0])
             data = CriticData(
                 controls=controls, traj=traj, dt=dt, goal=goal, hallway=self.hallway,
                 prev_v=self._last.v, prev_omega=self._last.omega, step_weights=self._weights,
@@ -188,28 +199,20 @@ class Controller:
                 inattention=cfg.legibility.inattention, intents=intents, g_star=choice.g_star,
                 intent_start=scene.robot_start, side=side, side_weight=side_weight,
             )
-            parts = {c.name: c.score(data) for c in functional}
-            total = torch.zeros(controls.shape[0])
-            for part in parts.values():
-                total.add_(part)
-            total.mul_(a_f)
-            if legible is not None:
-                parts[legible.name] = legible.score(data)
-                total = total.add_(parts[legible.name], alpha=a_l)
-            return total, parts
+            terms = torch.stack([c.score(data) for c in critics])
+            return coefficients @ terms, names, terms
 
         return cost
 
-    def _plan_side(self, plan: torch.Tensor, scene: Scene) -> str | None:
+    def _plan_side(self, plan: np.ndarray, scene: Scene) -> str | None:
         """Passing side (robot frame) of the chosen plan around the nearest human ahead: which side of the
         robot the person is on at the plan's predicted closest approach; None without a human ahead."""
-        human = encounter_human(scene)
+        human = scene.encounter
         if human is None:
             return None
-        states = plan.numpy()
         steps = self._step_times
-        gap_x = states[1:, 0] - (human.x + human.vx * steps)
-        gap_y = states[1:, 1] - (human.y + human.vy * steps)
+        gap_x = plan[1:, 0] - (human.x + human.vx * steps)
+        gap_y = plan[1:, 1] - (human.y + human.vy * steps)
         closest = int(np.argmin(gap_x * gap_x + gap_y * gap_y))
         lateral = float(gap_x[closest]) * scene.dest_end
         if abs(lateral) < 1e-3:

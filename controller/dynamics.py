@@ -29,12 +29,13 @@ class Trajectories:
     dx: torch.Tensor
     dy: torch.Tensor
 
-    def states(self, x0: float, y0: float, yaw0: float, index: torch.Tensor | None = None) -> torch.Tensor:
-        """(K, T+1, 3) states including the start (only the samples in ``index`` if given), for display."""
-        parts = (self.x, self.y, self.yaw) if index is None else (self.x[index], self.y[index], self.yaw[index])
-        after = torch.stack(parts, dim=-1)
-        start = torch.tensor([x0, y0, yaw0], dtype=after.dtype).expand(after.shape[0], 1, 3)
-        return torch.cat([start, after], dim=1)
+    def states(self, start: torch.Tensor, index: torch.Tensor | None = None) -> torch.Tensor:
+        """(K, T+1, 3) states after the ``start`` state (x0, y0, yaw0) of the same dtype, only the samples in
+        ``index`` if given."""
+        after = torch.stack((self.x, self.y, self.yaw), dim=-1)
+        if index is not None:
+            after = after[index]
+        return torch.cat([start.expand(after.shape[0], 1, 3), after], dim=1)
 
 
 def rollout(
@@ -43,11 +44,11 @@ def rollout(
     """Integrate controls ``v``, ``omega`` of shape (K, T) from the state (x0, y0, yaw0)."""
     turn = omega * dt
     yaw = torch.cumsum(turn, dim=1).add_(yaw0)
-    mid_heading = yaw - 0.5 * turn
+    mid_heading = torch.sub(yaw, turn, alpha=0.5)
     step_length = v * dt
-    chord = step_length * torch.sinc(turn * (0.5 / math.pi))
-    dx = chord * torch.cos(mid_heading)
-    dy = chord * torch.sin(mid_heading)
+    chord = torch.sinc(turn * (0.5 / math.pi)).mul_(step_length)
+    dx = torch.cos(mid_heading).mul_(chord)
+    dy = mid_heading.sin_().mul_(chord)
     x = torch.cumsum(dx, dim=1).add_(x0)
     y = torch.cumsum(dy, dim=1).add_(y0)
     return Trajectories(x=x, y=y, yaw=yaw, step_length=step_length.abs_(), dx=dx, dy=dy)

@@ -17,8 +17,8 @@ import torch
 from controller.config import Limits, MPPIConfig
 from controller.dynamics import Trajectories, rollout
 
-# cost(controls (K, T, 2) as (v, omega), trajectories) -> (total cost (K,), per-term costs {name: (K,)})
-CostFunction = Callable[[torch.Tensor, Trajectories], tuple[torch.Tensor, dict[str, torch.Tensor]]]
+# cost(controls (K, T, 2) as (v, omega), trajectories) -> (total cost (K,), term names, per-term costs (P, K))
+CostFunction = Callable[[torch.Tensor, Trajectories], tuple[torch.Tensor, tuple[str, ...], torch.Tensor]]
 
 
 @dataclass(frozen=True)
@@ -84,28 +84,29 @@ class MPPI:
         controls = noise.add_(self.mean)
         if cfg.nominal_sample:
             controls[0] = self.mean
-        controls = torch.clamp(controls, self._low, self._high)
+        limits = self.limits
         v, omega = controls.unbind(-1)
+        v.clamp_(limits.v_min, limits.v_max)
+        omega.clamp_(-limits.omega_max, limits.omega_max)
         trajectories = rollout(x, y, yaw, v, omega, cfg.dt)
         # score
-        total, parts = cost(controls, trajectories)
-        lowest = total.min()
-        weights = torch.softmax((total - lowest).div_(-cfg.temperature), dim=0)
+        total, names, parts = cost(controls, trajectories)
+        weights = torch.softmax(total * (-1.0 / cfg.temperature), dim=0)  # softmax shifts by the max itself
         # update
         self.mean = (weights @ controls.view(cfg.samples, -1)).view(cfg.horizon, 2)
         plan_v, plan_omega = self.mean.unbind(-1)
         plan = rollout(x, y, yaw, plan_v.unsqueeze(0), plan_omega.unsqueeze(0), cfg.dt)
-        top_costs, top_index = torch.topk(total, cfg.top_n, largest=False)
-        names = list(parts)
-        averaged = (torch.stack([parts[n] for n in names]) @ weights).tolist() if names else []
+        top_costs, top_index = torch.topk(total, cfg.top_n, largest=False)  # ascending
+        lowest = top_costs[0] if cfg.top_n else total.min()
+        averaged = (parts @ weights).tolist() if names else []
         v0, omega0 = self.mean[0].tolist()
-        limits = self.limits
+        start = torch.tensor([x, y, yaw])
         return MPPIResult(
             v=min(max(v0, limits.v_min), limits.v_max),
             omega=min(max(omega0, -limits.omega_max), limits.omega_max),
             plan_controls=self.mean,
-            plan_states=plan.states(x, y, yaw)[0],
-            top_states=trajectories.states(x, y, yaw, top_index),
+            plan_states=plan.states(start)[0],
+            top_states=trajectories.states(start, top_index),
             top_costs=top_costs,
             breakdown=dict(zip(names, averaged, strict=True)),
             min_cost=float(lowest),

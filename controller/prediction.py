@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections import deque
 
-import torch
+import numpy as np
 
 
 class VelocityEstimator:
@@ -60,9 +60,12 @@ class VelocityEstimator:
         self._samples.clear()
 
 
-def predict_constant_velocity(
-    positions: torch.Tensor, velocities: torch.Tensor, horizon: int, dt: float
-) -> torch.Tensor:
-    """Positions of every human at steps 1..horizon, shape (H, T, 2), from (H, 2) positions and velocities."""
-    steps = torch.arange(1, horizon + 1, dtype=positions.dtype) * dt
-    return positions.unsqueeze(1) + velocities.unsqueeze(1) * steps.view(1, -1, 1)
+def predict_constant_velocity(positions: np.ndarray, velocities: np.ndarray, horizon: int, dt: float) -> np.ndarray:
+    """Positions of every human at steps 1..horizon, shape (H, T, 2), from (H, 2) positions and velocities.
+
+    A handful of humans over ten steps is a few dozen numbers, so this is numpy: the solver takes the result
+    with ``torch.from_numpy`` without a copy.
+    """
+    positions, velocities = np.asarray(positions), np.asarray(velocities)
+    steps = np.arange(1, horizon + 1, dtype=positions.dtype) * positions.dtype.type(dt)
+    return positions[:, None, :] + velocities[:, None, :] * steps[None, :, None]

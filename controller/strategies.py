@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import random
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -42,6 +43,15 @@ class Scene:
     human_starts: dict[str, tuple[float, float]]
     prediction_time: float
     inattention: float
+
+    @cached_property
+    def encounter(self) -> HumanState | None:
+        """The nearest human ahead of the robot along the hallway (the one this traversal meets head-on)."""
+        robot, ahead_of = self.robot, -self.hallway.combined_radius
+        ahead = [h for h in self.humans if (h.y - robot.y) * self.dest_end > ahead_of]
+        if not ahead:
+            return None
+        return min(ahead, key=lambda h: math.hypot(h.x - robot.x, h.y - robot.y))
 
 
 @dataclass
@@ -128,14 +138,6 @@ class PassingSideLegibility(Strategy):
         return IntentChoice(LANES, positions, g_star, observer_belief(scene, positions), LANES[g_star])
 
 
-def encounter_human(scene: Scene) -> HumanState | None:
-    """The nearest human ahead of the robot along the hallway (the one this traversal meets head-on)."""
-    ahead = [h for h in scene.humans if (h.y - scene.robot.y) * scene.dest_end > -scene.hallway.combined_radius]
-    if not ahead:
-        return None
-    return min(ahead, key=lambda h: math.hypot(h.x - scene.robot.x, h.y - scene.robot.y))
-
-
 class DynamicPassingSideLegibility(PassingSideLegibility):
     name = "DPL"
 
@@ -152,7 +154,7 @@ class DynamicPassingSideLegibility(PassingSideLegibility):
     def current_lane(self, scene: Scene) -> int:
         if self.lane is None:
             self.begin_traversal(scene)
-        human = encounter_human(scene)
+        human = scene.encounter
         if human is not None:
             self.human_belief = self.human_lane_belief(scene, human)
             # The robot takes the lane the human is less likely to take; switch only past the hysteresis.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import torch
 
@@ -19,5 +20,13 @@ class GoalCritic(Critic):
 
     def score(self, data: CriticData) -> torch.Tensor:
         gx, gy = data.goal
-        distance = ((data.traj.x - gx).square_() + (data.traj.y - gy).square_()).sqrt_()
-        return distance.sum(dim=1).mul_(self.weight).add_(distance[:, -1], alpha=self.terminal_weight)
+        distance = torch.hypot(data.traj.x - gx, data.traj.y - gy)
+        return distance @ _step_weights(distance.shape[1], self.weight, self.terminal_weight)
+
+
+@lru_cache(maxsize=16)
+def _step_weights(horizon: int, weight: float, terminal_weight: float) -> torch.Tensor:
+    """(T,) weights that sum the distances and add the terminal one, as a single product."""
+    weights = torch.full((horizon,), weight)
+    weights[-1] += terminal_weight
+    return weights

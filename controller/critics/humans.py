@@ -26,10 +26,7 @@ class HumanCritic(Critic):
     def score(self, data: CriticData) -> torch.Tensor:
         if data.n_humans == 0:
             return data.zeros()
-        dx = data.traj.x.unsqueeze(1) - data.human_x
-        dy = data.traj.y.unsqueeze(1) - data.human_y
-        distance = (dx.square_() + dy.square_()).sqrt_()
-        soft = (self.comfort_radius - distance).clamp_(min=0.0).square_().sum(dim=(1, 2))
+        distance = torch.hypot(data.traj.x.unsqueeze(1) - data.human_x, data.traj.y.unsqueeze(1) - data.human_y)
         contact = data.hallway.combined_radius + self.safety_margin
-        hits = (distance < contact).sum(dim=(1, 2))
-        return soft.mul_(self.weight).add_(hits, alpha=self.collision_cost)
+        per_step = torch.rsub(distance, self.comfort_radius).clamp_(min=0.0).square_().mul_(self.weight)
+        return per_step.add_(distance < contact, alpha=self.collision_cost).sum(dim=(1, 2))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import torch
@@ -18,7 +17,8 @@ class IntentCritic(Critic):
     P is the pedestrian's belief (paper, eq. "belief") evaluated at every rollout step, with s_a the robot's
     position when the traversal began; l_k is the rollout's path length up to step k; w_k decays linearly
     (``CriticData.step_weights``). The path-length term of C(s_{a:b}, g) is common to every intent and
-    cancels in the normalisation, so only ||s_b - g|| - ||s_a - g|| is evaluated.
+    cancels in the normalisation, so only ||s_b - g|| - ||s_a - g|| is evaluated, for all intents at once
+    as a (G, K, T) tensor.
     Defaults are the paper's Table "Selected parameters": reward 100, regularization 0.1, multiplier 10.
     """
 
@@ -32,12 +32,12 @@ class IntentCritic(Critic):
     def score(self, data: CriticData) -> torch.Tensor:
         if data.intents is None or data.g_star is None:
             return data.zeros()
-        sx, sy = data.intent_start
-        costs = []
-        for gx, gy in data.intents.tolist():
-            to_goal = ((data.traj.x - gx).square_() + (data.traj.y - gy).square_()).sqrt_()
-            costs.append(to_goal.sub_(math.hypot(sx - gx, sy - gy)))
+        intents = data.intents[:, :, None, None]  # (G, 2, 1, 1) against (K, T) rollouts
+        start = torch.tensor(data.intent_start, dtype=intents.dtype)
+        from_start = torch.linalg.vector_norm(data.intents - start, dim=1)[:, None, None]
+        traj = data.traj
+        costs = torch.hypot(traj.x - intents[:, 0], traj.y - intents[:, 1]).sub_(from_start)
         probability = probability_of(costs, data.g_star, data.inattention)
-        path_length = torch.cumsum(data.traj.step_length, dim=1)
+        path_length = torch.cumsum(traj.step_length, dim=1)
         per_step = path_length.mul_(self.regularization).sub_(probability, alpha=self.reward)
         return (per_step @ data.step_weights).mul_(self.multiplier * self.weight)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import torch
 
@@ -20,7 +21,12 @@ class SmoothnessCritic(Critic):
 
     def score(self, data: CriticData) -> torch.Tensor:
         u = data.controls
-        changes = (u[:, 1:] - u[:, :-1]).square_().sum(dim=1)
-        dv = (u[:, 0, 0] - data.prev_v).square_().add_(changes[:, 0])
-        dw = (u[:, 0, 1] - data.prev_omega).square_().add_(changes[:, 1])
-        return dv.mul_(self.v_weight * self.weight).add_(dw, alpha=self.omega_weight * self.weight)
+        previous = torch.tensor([[[data.prev_v, data.prev_omega]]], dtype=u.dtype).expand(u.shape[0], 1, 2)
+        changes = torch.diff(u, dim=1, prepend=previous).square_()
+        weights = _channel_weights(self.v_weight * self.weight, self.omega_weight * self.weight)
+        return changes.mul_(weights).view(u.shape[0], -1).sum(dim=1)
+
+
+@lru_cache(maxsize=16)
+def _channel_weights(v_weight: float, omega_weight: float) -> torch.Tensor:
+    return torch.tensor([v_weight, omega_weight])

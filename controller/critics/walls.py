@@ -24,9 +24,8 @@ class WallCritic(Critic):
 
     def score(self, data: CriticData) -> torch.Tensor:
         hall = data.hallway
-        side = data.traj.x.abs().neg_().add_(hall.half_width - hall.robot_radius)
-        ends = data.traj.y.abs().neg_().add_(hall.half_length - hall.robot_radius)
+        side = torch.rsub(data.traj.x.abs(), hall.half_width - hall.robot_radius)
+        ends = torch.rsub(data.traj.y.abs(), hall.half_length - hall.robot_radius)
         clearance = torch.minimum(side, ends)
-        soft = (self.margin - clearance).clamp_(min=0.0).square_().sum(dim=1)
-        hits = (clearance < 0.0).sum(dim=1)
-        return soft.mul_(self.weight).add_(hits, alpha=self.collision_cost)
+        per_step = torch.rsub(clearance, self.margin).clamp_(min=0.0).square_().mul_(self.weight)
+        return per_step.add_(clearance < 0.0, alpha=self.collision_cost).sum(dim=1)

@@ -46,13 +46,14 @@ def test_steering_left_raises_p_left_along_a_rollout():
     assert p_left[-1] > 0.5
 
 
-def test_fast_form_matches_softmax():
+def test_intent_first_form_matches_softmax():
     costs = torch.randn(3, 50, 10)
-    for lam in (0.1, 1.0, 7.0, math.inf):
+    for lam in (0.1, 1.0, 7.0, math.inf, 1e-30):
         reference = belief_from_costs(costs.permute(1, 2, 0), lam)
         for g in range(3):
-            fast = probability_of(list(costs), g, lam)
-            assert torch.allclose(fast, reference[..., g], atol=1e-6)
+            assert torch.allclose(probability_of(costs, g, lam), reference[..., g], atol=1e-6)
+    with pytest.raises(ValueError, match="index"):
+        probability_of(costs, 3, 1.0)
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), "1"])

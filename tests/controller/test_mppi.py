@@ -10,7 +10,7 @@ def quadratic(target_v: float, target_omega: float):
 
     def cost(controls, traj):
         part = (controls - target).square().sum(dim=(1, 2))
-        return part, {"quadratic": part}
+        return part, ("quadratic",), part.unsqueeze(0)
 
     return cost
 

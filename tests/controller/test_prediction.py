@@ -1,7 +1,7 @@
 import random
 
+import numpy as np
 import pytest
-import torch
 
 from controller.prediction import VelocityEstimator, predict_constant_velocity
 
@@ -45,9 +45,9 @@ def test_bad_parameters():
 
 
 def test_cv_propagation_for_several_humans():
-    pos = torch.tensor([[0.0, 2.5], [1.0, 0.0]])
-    vel = torch.tensor([[0.0, -1.0], [0.5, 0.0]])
+    pos = np.array([[0.0, 2.5], [1.0, 0.0]], dtype=np.float32)
+    vel = np.array([[0.0, -1.0], [0.5, 0.0]], dtype=np.float32)
     pred = predict_constant_velocity(pos, vel, horizon=10, dt=0.3)
-    assert pred.shape == (2, 10, 2)
+    assert pred.shape == (2, 10, 2) and pred.dtype == np.float32
     assert pred[0, -1].tolist() == pytest.approx([0.0, -0.5])
     assert pred[1, 0].tolist() == pytest.approx([1.15, 0.0])
