@@ -35,8 +35,10 @@ import websockets  # noqa: E402
 from sqlmodel import Session  # noqa: E402
 
 import db  # noqa: E402
+from bench.machine import stalls  # noqa: E402
 from server import access, participants, protocol  # noqa: E402
 from server.presets import seed_demo_studies  # noqa: E402
+from server.timing import server_ms  # noqa: E402
 
 TABLETS, CONSOLES = 20, 10
 
@@ -131,7 +133,9 @@ def _answers(state: dict) -> dict[str, dict]:
     return pages
 
 
-async def tablet_loop(base: str, code: str, until: float, latencies: list[float], seed: int) -> None:
+async def tablet_loop(
+    base: str, code: str, until: float, latencies: list[float], server_side: list[float], seed: int
+) -> None:
     """Pair, then save the questionnaire's pages over and over, and submit the step at the end.
 
     Between pages a tablet waits 0.2-1 s (a participant answers a page in seconds, so this is already
@@ -150,6 +154,7 @@ async def tablet_loop(base: str, code: str, until: float, latencies: list[float]
                 path = f"/api/tablet/questionnaires/{step}/pages/{name}"
                 response = await tablet.put(path, json={"answers": answers})
                 latencies.append((time.perf_counter() - started) * 1000.0)
+                server_side.append(server_ms(response.headers))
                 response.raise_for_status()
                 await asyncio.sleep(float(rng.uniform(0.2, 1.0)))
         started = time.perf_counter()
@@ -207,8 +212,9 @@ async def measure(server: Server, codes: list[str], runner: int, seconds: float)
         consoles.start()
         until = time.monotonic() + seconds
         latencies: list[float] = []
+        server_side: list[float] = []
         await asyncio.gather(
-            *(tablet_loop(server.base, code, until, latencies, seed) for seed, code in enumerate(codes)),
+            *(tablet_loop(server.base, code, until, latencies, server_side, seed) for seed, code in enumerate(codes)),
         )
         lags = await asyncio.to_thread(results.get, True, 60)
         consoles.join(timeout=10)
@@ -218,6 +224,8 @@ async def measure(server: Server, codes: list[str], runner: int, seconds: float)
         "submit_p99_ms": float(np.percentile(latencies, 99)),
         "ws_lag_p99_ms": float(np.percentile(lags, 99)) if lags else float("nan"),
         "submits": len(latencies),
+        "submit_server_p50_ms": float(np.percentile(server_side, 50)),
+        "submit_server_p99_ms": float(np.percentile(server_side, 99)),
         "frames_received": len(lags),
         "ws_lag_p50_ms": float(statistics.median(lags)) if lags else float("nan"),
     }
@@ -241,7 +249,9 @@ def main() -> None:
         server.stop()
     print(f"{figures['submits']} submits from {TABLETS} tablets, {figures['frames_received']} frames to "
           f"{CONSOLES} consoles over {seconds:.0f} s (ws lag p50 {figures['ws_lag_p50_ms']:.1f} ms)")
-    print(json.dumps({key: round(figures[key], 2) for key in ("submit_p50_ms", "submit_p99_ms", "ws_lag_p99_ms")}))
+    keys = ("submit_p50_ms", "submit_p99_ms", "ws_lag_p99_ms", "submit_server_p50_ms", "submit_server_p99_ms")
+    out = {key: round(figures[key], 2) for key in keys}
+    print(json.dumps({**out, "machine": {"stalls": stalls(10.0)}}))
 
 
 if __name__ == "__main__":

@@ -2,7 +2,8 @@
 
 Prints one JSON object as the last line:
 {"realtime_factor": {"GL": x, "PL": x, "DPL": x, "SM": x, "NL": x},
- "runner": {"duration_s": 300, "p50_ms": x, "p99_ms": x, "deadline_misses": n}}
+ "runner": {"duration_s": 300, "p50_ms": x, "p99_ms": x, "deadline_misses": n},
+ "machine": {"stalls": {...}, "paced_loop": {"duration_s", "work_ms", "p50_ms", "p99_ms", "deadline_misses"}}}
 
 ``realtime_factor`` runs one full 6-traversal trial per strategy at the paper's settings (K = 250,
 T = 10, 20 Hz) on one torch thread, as fast as possible with the simulated clock. ``runner`` drives SM
@@ -10,6 +11,8 @@ over the simulated hallway on the wall clock for ``duration_s`` (5 minutes; 20 s
 the go signal sounding by itself, and reports the latency from each scheduled tick time to its command
 leaving (scheduler lateness included) and the ticks that overran their 50 ms period. Targets (issue #3):
 at least 20x real time; p99 under 10 ms with no misses. Slowness is reported, never failed.
+``machine`` is the same pacing around plain Python arithmetic as long as the runner's median tick, for as
+long as the runner ran (``bench/machine.py``): the tail this machine gives any 20 Hz loop.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bench.machine import paced_loop, stalls  # noqa: E402
 from controller import STRATEGIES, make_controller  # noqa: E402
 from controller.links import SimConfig, SimLink  # noqa: E402
 from controller.runner import Runner, RunnerConfig  # noqa: E402
@@ -68,6 +72,10 @@ def main(argv: list[str] | None = None) -> None:
     torch.set_num_threads(1)
     duration = args.duration or (20.0 if args.quick else 300.0)
     result = {"realtime_factor": realtime_factors(args.seed), "runner": realtime_runner(duration, args.seed)}
+    result["machine"] = {
+        "stalls": stalls(10.0),
+        "paced_loop": paced_loop(duration, work_ms=result["runner"]["p50_ms"]),
+    }
     print(json.dumps(result))
 
 

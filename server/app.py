@@ -22,6 +22,7 @@ from server.errors import StudyToolError
 from server.ratelimit import RateLimitedError
 from server.routes import ROUTERS
 from server.settings import Settings, get_settings
+from server.timing import ServerTimingMiddleware
 
 VERSION = "0.1.0"
 
@@ -82,6 +83,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.services = services
     app.state.templates = Jinja2Templates(directory=str(settings.web_dir / "templates"))
     install_error_handlers(app)
+    app.add_middleware(ServerTimingMiddleware)
     for module_name in ROUTERS:
         app.include_router(importlib.import_module(module_name).router)
     app.mount("/static", StaticFiles(directory=str(settings.web_dir / "static")), name="static")

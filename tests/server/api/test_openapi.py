@@ -54,3 +54,13 @@ def test_schema_lists_every_route_of_the_api(lab):
 def test_docs_page_is_served(lab):
     page = lab.anonymous.get("/api/docs")
     assert page.status_code == 200 and "/api/openapi.json" in page.text
+
+
+def test_every_response_says_how_long_the_server_took(lab):
+    from server.timing import server_ms
+
+    for response in (lab.anonymous.get("/api/openapi.json"), lab.anonymous.get("/api/auth/me")):
+        took = server_ms(response.headers)
+        assert took is not None and 0.0 <= took < 10_000.0
+    assert server_ms({"server-timing": "db;dur=3, app;dur=1.25"}) == 1.25
+    assert server_ms({}) is None
