@@ -13,9 +13,11 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.openapi.docs import get_swagger_ui_html
+from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from fastapi.templating import Jinja2Templates
+from swagger_ui.utils import SWAGGER_UI_PY_ROOT
 
 from server import runtime
 from server.errors import StudyToolError
@@ -25,6 +27,7 @@ from server.settings import Settings, get_settings
 from server.timing import ServerTimingMiddleware
 
 VERSION = "0.1.0"
+DOCS_ASSETS = "/api/docs-assets"
 
 
 def _field(location: tuple | list) -> str:
@@ -77,7 +80,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         summary="Experimenter console, participant tablet and robot control for hallway-passing studies.",
         lifespan=lifespan,
         openapi_url="/api/openapi.json",
-        docs_url="/api/docs",
+        docs_url=None,
         redoc_url=None,
     )
     app.state.services = services
@@ -87,4 +90,21 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module_name in ROUTERS:
         app.include_router(importlib.import_module(module_name).router)
     app.mount("/static", StaticFiles(directory=str(settings.web_dir / "static")), name="static")
+    install_api_docs(app)
     return app
+
+
+def install_api_docs(app: FastAPI) -> None:
+    """Swagger UI at ``/api/docs`` from files shipped with the server: lab networks are often offline."""
+    # swagger-ui-py ships Swagger UI 5 (which reads OpenAPI 3.1) as static files; only those files are used.
+    app.mount(DOCS_ASSETS, StaticFiles(directory=str(SWAGGER_UI_PY_ROOT / "static")), name="api-docs-assets")
+
+    @app.get("/api/docs", include_in_schema=False)
+    def api_docs() -> HTMLResponse:
+        return get_swagger_ui_html(
+            openapi_url=app.openapi_url,
+            title=f"{app.title} · API",
+            swagger_js_url=f"{DOCS_ASSETS}/swagger-ui-bundle.js",
+            swagger_css_url=f"{DOCS_ASSETS}/swagger-ui.css",
+            swagger_favicon_url=f"{DOCS_ASSETS}/favicon-32x32.png",
+        )

@@ -188,3 +188,21 @@ def test_emergency_stop_stops_the_robot_in_the_live_status(chromium, server):
     page.get_by_role("button", name="End trial: completed").click()
     page.locator("#current-step").filter(has_text="questionnaire:1").wait_for()
     assert errors == []
+
+
+def test_api_docs_render_from_the_server_alone(chromium, server):
+    app, base = server
+    context = chromium.new_context()
+    requested: list[str] = []
+    context.on("request", lambda request: requested.append(request.url))
+    page = context.new_page()
+    errors: list[str] = []
+    _watch_errors(page, errors)
+    page.set_default_timeout(TIMEOUT)
+    page.goto(f"{base}/api/docs")
+    page.locator(".swagger-ui .info .title").filter(has_text="Hallway study server").wait_for()
+    page.locator(".opblock-summary-path", has_text="/api/tablet/pair").first.wait_for()
+    assert errors == []
+    elsewhere = [url for url in requested if not url.startswith(base)]
+    assert requested and elsewhere == []
+    context.close()

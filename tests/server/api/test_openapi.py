@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 EXPECTED = {
     "/api/auth/login": {"post"},
     "/api/auth/token": {"post"},
@@ -51,9 +53,15 @@ def test_schema_lists_every_route_of_the_api(lab):
     assert "TabletState" in schema["components"]["schemas"]
 
 
-def test_docs_page_is_served(lab):
+def test_docs_page_is_served_without_the_internet(lab):
     page = lab.anonymous.get("/api/docs")
     assert page.status_code == 200 and "/api/openapi.json" in page.text
+    assets = re.findall(r'(?:src|href)="([^"]+)"', page.text)
+    assert assets and all(url.startswith("/api/docs-assets/") for url in assets), assets
+    for url in assets:
+        response = lab.anonymous.get(url)
+        assert response.status_code == 200 and len(response.content) > 500, url
+    assert "/api/docs" not in lab.anonymous.get("/api/openapi.json").json()["paths"]
 
 
 def test_every_response_says_how_long_the_server_took(lab):
