@@ -39,7 +39,11 @@ def test_a_full_session_leaves_five_completed_trials_with_frames_events_and_ever
         assert tablet.get("/api/tablet/state").json()["position"] == f"Trial {number} of 5"
         trial = console.post(f"/api/participants/{pid}/trials", json={}).json()
         assert trial["condition"] == condition and trial["controller_config"]["strategy"] == condition
-        assert console.post(f"/api/trials/{trial['id']}/start").status_code == 200
+        # as the console does: Start is offered once the robot reports ready with no trial on it
+        wait_for(lambda: (s := console.get("/api/robot").json())["process"] == "ready" and s["trial_id"] is None,
+                 30, "the robot ready for the next trial")
+        started = console.post(f"/api/trials/{trial['id']}/start")
+        assert started.status_code == 200, started.text
         ended = _run_to_completion(console, trial["id"])
         assert ended["status"] == "completed", ended["status_reason"]
         state = tablet.get("/api/tablet/state").json()
