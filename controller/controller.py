@@ -151,7 +151,7 @@ class Controller:
         cost = self._cost_function(humans, choice, scene)
         result = self.solver.solve(obs.robot.x, obs.robot.y, obs.robot.yaw, cost)
         command = Command(result.v, result.omega)  # the solver returns controls clamped to the limits
-        plan = result.plan_states.numpy()
+        plan = result.plan_states
         side = self._plan_side(plan, scene)
         lane = choice.lane or (lane_of_side(1 if side == "right" else -1, scene.dest_end) if side else None)
         debug = Debug(
@@ -166,8 +166,8 @@ class Controller:
             lane=lane,
             cost_breakdown=result.breakdown,
             plan=plan,
-            rollouts=result.top_states.numpy(),
-            rollout_costs=result.top_costs.numpy(),
+            rollouts=result.top_states,
+            rollout_costs=result.top_costs,
             events=tuple(events),
             solve_ms=(time.perf_counter() - started) * 1e3,
         )
@@ -177,9 +177,9 @@ class Controller:
         cfg = self.config
         horizon, dt = cfg.mppi.horizon, cfg.mppi.dt
         state = np.array([[h.x, h.y, h.vx, h.vy] for h in humans], dtype=np.float32).reshape(-1, 4)
-        predicted = torch.from_numpy(predict_constant_velocity(state[:, :2], state[:, 2:], horizon, dt))
-        velocity = torch.from_numpy(state[:, 2:])
-        hx, hy, hvx, hvy = predicted[..., 0], predicted[..., 1], velocity[:, 0], velocity[:, 1]
+        predicted = predict_constant_velocity(state[:, :2], state[:, 2:], horizon, dt)
+        hx, hy = torch.from_numpy(predicted[..., 0]), torch.from_numpy(predicted[..., 1])
+        hvx, hvy = torch.from_numpy(state[:, 2]), torch.from_numpy(state[:, 3])
         intents = _float_tensor(choice.positions) if len(choice.positions) else None
         side, side_weight = _float_tensor(choice.side), _float_tensor(choice.side_weight)
         # Legibility speaks to the person this traversal meets; once they are behind the robot it is off.

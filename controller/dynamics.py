@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
 
@@ -29,13 +30,18 @@ class Trajectories:
     dx: torch.Tensor
     dy: torch.Tensor
 
-    def states(self, start: torch.Tensor, index: torch.Tensor | None = None) -> torch.Tensor:
-        """(K, T+1, 3) states after the ``start`` state (x0, y0, yaw0) of the same dtype, only the samples in
-        ``index`` if given."""
-        after = torch.stack((self.x, self.y, self.yaw), dim=-1)
+    def states(self, start: tuple[float, float, float], index: np.ndarray | None = None) -> np.ndarray:
+        """(K, T+1, 3) states after ``start`` (x0, y0, yaw0), only the samples in ``index`` if given.
+
+        A numpy array: it is for display and recording, and a few samples are cheaper to gather there.
+        """
+        x, y, yaw = self.x.numpy(), self.y.numpy(), self.yaw.numpy()
         if index is not None:
-            after = after[index]
-        return torch.cat([start.expand(after.shape[0], 1, 3), after], dim=1)
+            x, y, yaw = x[index], y[index], yaw[index]
+        out = np.empty((x.shape[0], x.shape[1] + 1, 3), dtype=x.dtype)
+        out[:, 0] = start
+        out[:, 1:, 0], out[:, 1:, 1], out[:, 1:, 2] = x, y, yaw
+        return out
 
 
 def rollout(

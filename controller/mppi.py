@@ -12,6 +12,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
 from controller.config import Limits, MPPIConfig
@@ -26,16 +27,17 @@ class MPPIResult:
     """One solve: the first control, the updated plan, and what the samples looked like.
 
     ``plan_controls`` (T, 2) and ``plan_states`` (T+1, 3) are the updated mean and its rollout;
-    ``top_states`` (N, T+1, 3) with ``top_costs`` (N,) are the N cheapest samples;
+    ``top_states`` (N, T+1, 3) with ``top_costs`` (N,) are the N cheapest samples, cheapest first;
+    the states and costs are numpy arrays, for display and recording;
     ``breakdown`` is each cost term averaged with the sample weights.
     """
 
     v: float
     omega: float
     plan_controls: torch.Tensor
-    plan_states: torch.Tensor
-    top_states: torch.Tensor
-    top_costs: torch.Tensor
+    plan_states: np.ndarray
+    top_states: np.ndarray
+    top_costs: np.ndarray
     breakdown: dict[str, float]
     min_cost: float
 
@@ -100,14 +102,14 @@ class MPPI:
         lowest = top_costs[0] if cfg.top_n else total.min()
         averaged = (parts @ weights).tolist() if names else []
         v0, omega0 = self.mean[0].tolist()
-        start = torch.tensor([x, y, yaw])
+        start = (x, y, yaw)
         return MPPIResult(
             v=min(max(v0, limits.v_min), limits.v_max),
             omega=min(max(omega0, -limits.omega_max), limits.omega_max),
             plan_controls=self.mean,
             plan_states=plan.states(start)[0],
-            top_states=trajectories.states(start, top_index),
-            top_costs=top_costs,
+            top_states=trajectories.states(start, top_index.numpy()),
+            top_costs=top_costs.numpy(),
             breakdown=dict(zip(names, averaged, strict=True)),
             min_cost=float(lowest),
         )

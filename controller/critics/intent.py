@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
 from controller.belief import probability_of
@@ -32,11 +33,12 @@ class IntentCritic(Critic):
     def score(self, data: CriticData) -> torch.Tensor:
         if data.intents is None or data.g_star is None:
             return data.zeros()
-        intents = data.intents[:, :, None, None]  # (G, 2, 1, 1) against (K, T) rollouts
-        start = torch.tensor(data.intent_start, dtype=intents.dtype)
-        from_start = torch.linalg.vector_norm(data.intents - start, dim=1)[:, None, None]
+        # per-intent constants as (G, 1, 1) against (K, T) rollouts; a few numbers, so numpy
+        gx, gy = data.intents.numpy().T[:, :, None, None]
+        from_start = np.hypot(gx - data.intent_start[0], gy - data.intent_start[1])
         traj = data.traj
-        costs = torch.hypot(traj.x - intents[:, 0], traj.y - intents[:, 1]).sub_(from_start)
+        costs = torch.hypot(traj.x - torch.from_numpy(gx), traj.y - torch.from_numpy(gy))
+        costs.sub_(torch.from_numpy(from_start))
         probability = probability_of(costs, data.g_star, data.inattention)
         path_length = torch.cumsum(traj.step_length, dim=1)
         per_step = path_length.mul_(self.regularization).sub_(probability, alpha=self.reward)

@@ -42,6 +42,6 @@ def test_batched_shapes_and_independent_samples():
         assert tensor.shape == (k, t)
     single = rollout(0.0, 0.0, 0.3, v[3:4], omega[3:4], 0.1)
     assert torch.allclose(single.x[0], traj.x[3]) and torch.allclose(single.y[0], traj.y[3])
-    states = traj.states(torch.tensor([0.0, 0.0, 0.3]))
+    states = traj.states((0.0, 0.0, 0.3))
     assert states.shape == (k, t + 1, 3)
     assert states[:, 0].tolist() == [[0.0, 0.0, pytest.approx(0.3)]] * k
