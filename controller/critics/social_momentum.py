@@ -38,14 +38,13 @@ class SocialMomentumCritic(Critic):
     def score(self, data: CriticData) -> torch.Tensor:
         if data.n_humans == 0 or data.side is None or data.side_weight is None:
             return data.zeros()
-        traj = data.traj
-        inv_dt = 1.0 / data.dt
-        dvx = (traj.dx * inv_dt).unsqueeze(1) - data.human_vx[:, None]
-        dvy = (traj.dy * inv_dt).unsqueeze(1) - data.human_vy[:, None]
-        dx = traj.x.unsqueeze(1) - data.human_x
-        dy = traj.y.unsqueeze(1) - data.human_y
-        momentum = pair_momentum(dx, dy, dvx, dvy)
-        agree = (momentum * data.side[:, None]) >= 0.0
-        per_step = torch.where(agree, momentum.abs().mul_(-self.reward), self.flip_penalty)
-        per_human = per_step.sum(dim=2)
-        return (per_human @ data.side_weight).mul_(self.weight)
+        traj, dt = data.traj, data.dt
+        # Relative motion over one step (displacements, not velocities): L * dt, with the same sign as L.
+        step_x = traj.dx.unsqueeze(1) - (data.human_vx * dt)[:, None]
+        step_y = traj.dy.unsqueeze(1) - (data.human_vy * dt)[:, None]
+        momentum_dt = pair_momentum(traj.x.unsqueeze(1) - data.human_x, traj.y.unsqueeze(1) - data.human_y,
+                                    step_x, step_y)
+        agree = (momentum_dt * data.side[:, None]) >= 0.0
+        reward = momentum_dt.abs_().mul_(-self.reward / dt)
+        per_human = torch.where(agree, reward, self.flip_penalty).sum(dim=2)
+        return per_human @ (data.side_weight * self.weight)
