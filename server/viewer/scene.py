@@ -24,6 +24,7 @@ LAYERS = ("trails", "plan", "rollouts", "intents", "prediction")
 ROBOT_BASE = (0.34, 0.33, 0.19)
 HUMAN_HEIGHT = 1.7
 _EMPTY = np.zeros((1, 2, 3), dtype=np.float32)
+_UNSET = object()
 
 
 def decision_text(debug: Debug | None) -> str:
@@ -77,10 +78,13 @@ class TrialScene:
         self.rollouts = scene.add_line_segments(
             f"{root}/rollouts/top", _EMPTY, colors=np.zeros((1, 2, 3), np.uint8), thickness=0.008
         )
-        self.label = scene.add_label(f"{root}/labels/decision", "no decision", position=(0.0, 0.0, 1.6))
+        # Children of the robot frame at 1.6 m straight above its origin, so they follow the robot without a
+        # position update per tick; the e-stop marker sits on the same point as the label, drawn above it.
+        self.label = scene.add_label(f"{root}/robot/labels/decision", "no decision", position=(0.0, 0.0, 1.6))
         self.estop = scene.add_label(
-            f"{root}/labels/estop", "🛑 E-STOP", position=(0.0, 0.0, 1.6), anchor="bottom-left", visible=False
+            f"{root}/robot/labels/estop", "🛑 E-STOP", position=(0.0, 0.0, 1.6), anchor="bottom-left", visible=False
         )
+        self._sent: dict[tuple[str, str], Any] = {}
         self.trails["robot"] = self._add_trail("robot", palette.robot)
         for name in human_ids:
             self._ensure_human(name)
@@ -155,14 +159,16 @@ class TrialScene:
     def show(self, snap: Snapshot) -> None:
         """Assign one tick to the nodes; call inside ``atomic()``."""
         x, y, yaw = snap.robot
-        self.robot["frame"].position = (x, y, 0.0)
-        self.robot["frame"].wxyz = yaw_wxyz(yaw)
+        robot = self.robot["frame"]
+        self._assign(robot, "position", (x, y, 0.0))
+        self._assign(robot, "wxyz", yaw_wxyz(yaw))
         seen = set()
         for person in snap.humans:
             nodes = self._ensure_human(person.id)
-            nodes["frame"].position = (person.x, person.y, 0.0)
-            nodes["frame"].wxyz = yaw_wxyz(person.yaw)
-            nodes["frame"].visible = True
+            frame = nodes["frame"]
+            self._assign(frame, "position", (person.x, person.y, 0.0))
+            self._assign(frame, "wxyz", yaw_wxyz(person.yaw))
+            frame.visible = True
             seen.add(person.id)
             prediction = constant_velocity(
                 person.x, person.y, person.vx, person.vy, dt=self.info.dt, horizon=self.info.horizon
@@ -179,13 +185,11 @@ class TrialScene:
             segs = polyline(trail[:, :2], 0.004)
             shade = faded(color, trail[1:, 2], self.trail_seconds) if len(trail) > 1 else np.zeros((0, 3), np.uint8)
             self._segments(self.trails[name], segs, np.repeat(shade[:, None, :], 2, axis=1))
-        self._show_debug(snap.debug, x, y)
+        self._show_debug(snap.debug)
         self.estop.visible = snap.health.estop
-        self.estop.position = (x, y, 1.6)  # same point as the decision label, drawn above it
 
-    def _show_debug(self, debug: Debug | None, x: float, y: float) -> None:
-        self.label.text = decision_text(debug)
-        self.label.position = (x, y, 1.6)
+    def _show_debug(self, debug: Debug | None) -> None:
+        self._assign(self.label, "text", decision_text(debug))
         if debug is None:
             self.plan.visible = self.rollouts.visible = False
             for node in self.intents.values():
@@ -204,15 +208,27 @@ class TrialScene:
             node = self._ensure_intent(name)
             belief = float(debug.belief[g]) if g < len(debug.belief) else 0.0
             gx, gy = (float(v) for v in debug.intents[g][:2])
-            node.position = (gx, gy, 0.08)
-            node.scale = 0.5 + 1.5 * belief
-            node.opacity = 0.15 + 0.85 * belief
-            node.color = self.palette.g_star if g == debug.g_star else self.palette.intent
+            self._assign(node, "position", (gx, gy, 0.08))
+            self._assign(node, "scale", 0.5 + 1.5 * belief)
+            self._assign(node, "opacity", 0.15 + 0.85 * belief)
+            self._assign(node, "color", self.palette.g_star if g == debug.g_star else self.palette.intent)
             node.visible = True
             shown.add(name)
         for name, node in self.intents.items():
             if name not in shown:
                 node.visible = False
+
+    def _assign(self, node: Any, prop: str, value: Any) -> None:
+        """Assign unless ``value`` equals what was last assigned here.
+
+        viser ignores an equal value too, but only after a type-hint cast and (for poses) ``np.isclose``,
+        which cost far more than this comparison. Only this scene writes these properties, so skipping a
+        repeat never hides a change. Keyed by node name (handles are not hashable; names are unique).
+        """
+        key = (node.name, prop)
+        if self._sent.get(key, _UNSET) != value:
+            setattr(node, prop, value)
+            self._sent[key] = value
 
     @staticmethod
     def _segments(node: Any, points: np.ndarray, colors: np.ndarray | None = None) -> None:

@@ -30,7 +30,7 @@ EXPECTED = [
     "/trails/human_1",
     "/plan/chosen",
     "/rollouts/top",
-    "/labels/decision",
+    "/robot/labels/decision",
     "/prediction/human_1",
 ]
 
@@ -72,8 +72,8 @@ def test_nodes_exist_with_the_stored_poses_at_a_given_time(viser_server, dpl_tri
     n, steps = debug.rollouts.shape[0], debug.rollouts.shape[1] - 1
     assert nodes["/rollouts/top"].points.shape == (n * steps, 2, 3)
     assert np.allclose(nodes["/rollouts/top"].points[-1, 1, :2], debug.rollouts[-1, -1, :2], atol=1e-6)
-    assert nodes["/labels/decision"].text == decision_text(debug)
-    assert debug.intent_names[debug.g_star] in nodes["/labels/decision"].text
+    assert nodes["/robot/labels/decision"].text == decision_text(debug)
+    assert debug.intent_names[debug.g_star] in nodes["/robot/labels/decision"].text
 
 
 def test_rollouts_are_one_node_updated_in_place_and_coloured_by_cost(viser_server, dpl_trial):
