@@ -8,7 +8,6 @@ positions of the last few seconds. Every live client draws the same snapshot at 
 from __future__ import annotations
 
 import threading
-from collections import deque
 from typing import Any
 
 import numpy as np
@@ -25,6 +24,41 @@ def frame_of(item: Any) -> Frame | None:
     return inner if isinstance(inner, Frame) else None
 
 
+class _Trail:
+    """One agent's recent (x, y, t) samples in a growable array, so a snapshot copies a slice instead of
+    converting a deque of tuples."""
+
+    def __init__(self, capacity: int = 256) -> None:
+        self.rows = np.empty((capacity, 3), dtype=np.float64)
+        self.start = self.end = 0
+
+    def __len__(self) -> int:
+        return self.end - self.start
+
+    def append(self, t: float, x: float, y: float) -> None:
+        if self.end == len(self.rows):
+            kept = self.rows[self.start : self.end]
+            if self.start < len(self.rows) // 2:  # mostly full: grow rather than compact every few appends
+                self.rows = np.empty((2 * len(self.rows), 3), dtype=np.float64)
+            self.rows[: len(kept)] = kept
+            self.start, self.end = 0, len(kept)
+        self.rows[self.end] = (x, y, t)
+        self.end += 1
+
+    def drop_before(self, horizon: float) -> None:
+        """Drop samples from the oldest end while they are older than ``horizon``."""
+        rows, start = self.rows, self.start
+        while start < self.end and rows[start, 2] < horizon:
+            start += 1
+        self.start = start
+
+    def since(self, now: float) -> np.ndarray:
+        """(k, 3) x, y and age at ``now``: a fresh array."""
+        out = self.rows[self.start : self.end].copy()
+        out[:, 2] = now - out[:, 2]
+        return out
+
+
 class LiveFeed:
     """Latest state of the running trial, fed from a bus subscription (or directly via :meth:`push`).
 
@@ -38,7 +72,7 @@ class LiveFeed:
         self.trail_seconds = trail_seconds
         self._subscription = bus.subscribe("viewer", mode="latest", maxlen=maxlen) if bus is not None else None
         self._lock = threading.Lock()
-        self._trails: dict[str, deque[tuple[float, float, float]]] = {}
+        self._trails: dict[str, _Trail] = {}
         self._last: Frame | None = None
         self._estop = self._fault = False
         self.version = 0
@@ -95,11 +129,12 @@ class LiveFeed:
             obs = frame.observation
             agents = [("robot", obs.robot.x, obs.robot.y)] + [(h.id, h.x, h.y) for h in obs.humans]
             for name, x, y in agents:
-                trail = self._trails.setdefault(name, deque())
-                trail.append((frame.t, x, y))
+                trail = self._trails.get(name)
+                if trail is None:
+                    trail = self._trails[name] = _Trail()
+                trail.append(frame.t, x, y)
             for trail in self._trails.values():
-                while trail and trail[0][0] < horizon:
-                    trail.popleft()
+                trail.drop_before(horizon)
             self._last = frame
             self.version += 1
 
@@ -113,11 +148,7 @@ class LiveFeed:
             frame = self._last
             if frame is None:
                 return None
-            trails = {}
-            for name, points in self._trails.items():
-                if points:
-                    arr = np.array(points, dtype=np.float64)
-                    trails[name] = np.column_stack([arr[:, 1:3], frame.t - arr[:, 0]])
+            trails = {name: trail.since(frame.t) for name, trail in self._trails.items() if len(trail)}
             estop, fault = self._estop, self._fault
         obs = frame.observation
         people = tuple(HumanPose(h.id, h.x, h.y, h.yaw, h.vx, h.vy, h.age) for h in obs.humans)

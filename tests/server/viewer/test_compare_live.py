@@ -68,3 +68,17 @@ def test_channels():
     assert parse_channel("compare/3/4/") == ("compare", (3, 4))
     with pytest.raises(ValueError, match="unknown view"):
         parse_channel("/trial/abc")
+
+
+@pytest.mark.parametrize("seconds", [3.0, 1e6])
+def test_feed_trails_stay_exact_over_a_long_run(recorded, seconds):
+    frames = recorded.frames[recorded.dpl]
+    assert len(frames) > 300  # past the first buffer size: a short trail compacts it, a long one grows it
+    feed = LiveFeed(trail_seconds=seconds)
+    for k, frame in enumerate(frames):
+        feed.push(frame)
+        if k % 37 and k != len(frames) - 1:
+            continue
+        kept = [f for f in frames[: k + 1] if f.t >= frame.t - seconds]
+        expected = np.array([(f.observation.robot.x, f.observation.robot.y, frame.t - f.t) for f in kept])
+        assert np.array_equal(feed.snapshot().trails["robot"], expected)
