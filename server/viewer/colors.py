@@ -7,6 +7,7 @@ frame with 250 rollouts is coloured in one numpy expression.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -38,16 +39,29 @@ def cost_colors(costs: np.ndarray) -> np.ndarray:
     costs = np.asarray(costs, dtype=np.float64)
     if costs.size == 0:
         return np.zeros((0, 3), dtype=np.uint8)
-    span = costs.max() - costs.min()
-    u = (costs - costs.min()) / span if span > 0 else np.zeros_like(costs)
+    lowest = costs.min()
+    span = costs.max() - lowest
+    u = (costs - lowest) / span if span > 0 else np.zeros_like(costs)
     scaled = u * (len(_RAMP) - 1)
     low = np.minimum(scaled.astype(np.int64), len(_RAMP) - 2)
     frac = (scaled - low)[:, None]
-    return np.rint(_RAMP[low] * (1 - frac) + _RAMP[low + 1] * frac).astype(np.uint8)
+    shade = _RAMP.take(low, axis=0) * (1 - frac)
+    shade += _RAMP.take(low + 1, axis=0) * frac
+    return np.rint(shade, out=shade).astype(np.uint8)
+
+
+@lru_cache(maxsize=64)
+def _blend(color: RGB, background: RGB) -> tuple[np.ndarray, np.ndarray]:
+    """``background`` and ``color - background`` as float arrays, built once per pair of colours."""
+    base = np.asarray(background, dtype=np.float64)
+    return base, np.asarray(color, dtype=np.float64) - base
 
 
 def faded(color: RGB, ages: np.ndarray, horizon: float, *, background: RGB = FLOOR) -> np.ndarray:
     """(k, 3) uint8: ``color`` at age 0 blending linearly into the floor colour at age ``horizon``."""
-    keep = np.clip(1.0 - np.asarray(ages, dtype=np.float64) / horizon, 0.0, 1.0)[:, None]
-    base, tone = np.asarray(background, dtype=np.float64), np.asarray(color, dtype=np.float64)
-    return np.rint(base + (tone - base) * keep).astype(np.uint8)
+    keep = 1.0 - np.asarray(ages, dtype=np.float64) / horizon
+    np.clip(keep, 0.0, 1.0, out=keep)
+    base, toward = _blend(tuple(color), tuple(background))
+    shade = toward * keep[:, None]
+    shade += base
+    return np.rint(shade, out=shade).astype(np.uint8)

@@ -16,7 +16,7 @@ import numpy as np
 from controller import Debug
 from server.viewer.colors import PRIMARY, Palette, cost_colors, faded
 from server.viewer.hallway_nodes import add_hallway
-from server.viewer.shapes import bundle, constant_velocity, dashed, polyline, yaw_wxyz
+from server.viewer.shapes import DashedPrediction, bundle, polyline, yaw_wxyz
 from server.viewer.track import TRAIL_SECONDS, Snapshot, TrialInfo
 
 LAYERS = ("trails", "plan", "rollouts", "intents", "prediction")
@@ -85,6 +85,7 @@ class TrialScene:
             f"{root}/robot/labels/estop", "🛑 E-STOP", position=(0.0, 0.0, 1.6), anchor="bottom-left", visible=False
         )
         self._sent: dict[tuple[str, str], Any] = {}
+        self._prediction = DashedPrediction(dt=info.dt, horizon=info.horizon, z=0.03)
         self.trails["robot"] = self._add_trail("robot", palette.robot)
         for name in human_ids:
             self._ensure_human(name)
@@ -170,10 +171,7 @@ class TrialScene:
             self._assign(frame, "wxyz", yaw_wxyz(person.yaw))
             frame.visible = True
             seen.add(person.id)
-            prediction = constant_velocity(
-                person.x, person.y, person.vx, person.vy, dt=self.info.dt, horizon=self.info.horizon
-            )
-            self._segments(self.predictions[person.id], dashed(polyline(prediction, 0.03)))
+            self._segments(self.predictions[person.id], self._prediction(person.x, person.y, person.vx, person.vy))
         for name, nodes in self.humans.items():
             if name not in seen:
                 nodes["frame"].visible = False
@@ -230,13 +228,20 @@ class TrialScene:
             setattr(node, prop, value)
             self._sent[key] = value
 
-    @staticmethod
-    def _segments(node: Any, points: np.ndarray, colors: np.ndarray | None = None) -> None:
-        """Replace a line-segment node's geometry; an empty set hides the node instead of sending nothing."""
+    def _segments(self, node: Any, points: np.ndarray, colors: np.ndarray | None = None) -> None:
+        """Replace a line-segment node's geometry; an empty set hides the node instead of sending nothing.
+
+        Colours repeat from tick to tick (a full trail's ages barely move), so they are compared here, which is
+        cheaper than viser's own check; ``colors`` must be a fresh array the caller does not change later.
+        """
         if len(points) == 0:
             node.visible = False
             return
         node.points = points
         if colors is not None:
-            node.colors = colors
+            key = (node.name, "colors")
+            last = self._sent.get(key)
+            if last is None or last.shape != colors.shape or not np.array_equal(last, colors):
+                node.colors = colors
+                self._sent[key] = colors
         node.visible = True

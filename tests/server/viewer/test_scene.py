@@ -11,7 +11,7 @@ from controller.hallway import Hallway
 from server.viewer import TrialInfo, TrialScene
 from server.viewer.colors import cost_colors
 from server.viewer.scene import decision_text
-from server.viewer.shapes import yaw_wxyz
+from server.viewer.shapes import DashedPrediction, constant_velocity, dashed, polyline, yaw_wxyz
 
 EXPECTED = [
     "/hallway/floor",
@@ -146,3 +146,12 @@ def test_hallway_is_drawn_from_the_trial_geometry(viser_server):
     assert scene.robot["footprint"].radius == pytest.approx(0.2)
     assert scene.robot["base"].name == "/wide/robot/base"
     assert math.isclose(scene.robot["heading"].position[0], 0.34 / 2 + 0.05)
+
+
+@pytest.mark.parametrize("horizon", [0, 1, 2, 10])
+def test_precomputed_prediction_matches_the_constant_velocity_model_exactly(horizon):
+    predict = DashedPrediction(dt=0.3, horizon=horizon, z=0.03)
+    for x, y, vx, vy in ((0.1, -2.0, 0.0, 1.1), (-0.37, 2.5, 0.21, -1.3), (1e3, -1e-3, -7.0, 0.5)):
+        expected = dashed(polyline(constant_velocity(x, y, vx, vy, dt=0.3, horizon=horizon), 0.03))
+        got = predict(x, y, vx, vy)
+        assert got.dtype == expected.dtype and np.array_equal(got, expected)
