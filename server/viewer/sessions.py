@@ -193,7 +193,7 @@ class LiveSession(Session):
             if self.feed.version == self.seen:
                 if self.idle >= STATUS_REFRESH_S:  # no frames: still say what the controller is doing
                     self.idle = 0.0
-                    self.status.content = idle_text(self.feed.snapshot(), self._link())
+                    self._status(idle_text(self.feed.snapshot(), self._link()))
                 return
             self.seen, self.idle = self.feed.version, 0.0
             snap = self.feed.snapshot()
@@ -201,9 +201,14 @@ class LiveSession(Session):
                 return
             with self.client.atomic():
                 self.scene.show(snap)
-                self.status.content = health_text(snap, self._link())
+                self._status(health_text(snap, self._link()))
                 if self.preset:
                     camera.apply(self.client, *camera.camera_pose(self.preset, snap, self.info.hallway))
+
+    def _status(self, text: str) -> None:
+        """Set the panel text; viser would also drop an equal text, but only after parsing it as markdown."""
+        if text != self.status.content:
+            self.status.content = text
 
     def _link(self) -> dict[str, Any] | None:
         return self.link_status() if self.link_status else None
