@@ -228,20 +228,13 @@ class TrialScene:
             setattr(node, prop, value)
             self._sent[key] = value
 
-    def _segments(self, node: Any, points: np.ndarray, colors: np.ndarray | None = None) -> None:
-        """Replace a line-segment node's geometry; an empty set hides the node instead of sending nothing.
-
-        Colours repeat from tick to tick (a full trail's ages barely move), so they are compared here, which is
-        cheaper than viser's own check; ``colors`` must be a fresh array the caller does not change later.
-        """
+    @staticmethod
+    def _segments(node: Any, points: np.ndarray, colors: np.ndarray | None = None) -> None:
+        """Replace a line-segment node's geometry; an empty set hides the node instead of sending nothing."""
         if len(points) == 0:
             node.visible = False
             return
         node.points = points
         if colors is not None:
-            key = (node.name, "colors")
-            last = self._sent.get(key)
-            if last is None or last.shape != colors.shape or not np.array_equal(last, colors):
-                node.colors = colors
-                self._sent[key] = colors
+            node.colors = colors
         node.visible = True
