@@ -39,8 +39,8 @@ def cost_colors(costs: np.ndarray) -> np.ndarray:
     costs = np.asarray(costs, dtype=np.float64)
     if costs.size == 0:
         return np.zeros((0, 3), dtype=np.uint8)
-    lowest = costs.min()
-    span = costs.max() - lowest
+    lowest = np.minimum.reduce(costs)  # costs.min() without its Python layers
+    span = np.maximum.reduce(costs) - lowest
     u = (costs - lowest) / span if span > 0 else np.zeros_like(costs)
     scaled = u * (len(_RAMP) - 1)
     low = np.minimum(scaled.astype(np.int64), len(_RAMP) - 2)
@@ -60,7 +60,7 @@ def _blend(color: RGB, background: RGB) -> tuple[np.ndarray, np.ndarray]:
 def faded(color: RGB, ages: np.ndarray, horizon: float, *, background: RGB = FLOOR) -> np.ndarray:
     """(k, 3) uint8: ``color`` at age 0 blending linearly into the floor colour at age ``horizon``."""
     keep = 1.0 - np.asarray(ages, dtype=np.float64) / horizon
-    np.clip(keep, 0.0, 1.0, out=keep)
+    np.minimum(np.maximum(keep, 0.0, out=keep), 1.0, out=keep)  # np.clip, minus its Python layers
     base, toward = _blend(tuple(color), tuple(background))
     shade = toward * keep[:, None]
     shade += base
