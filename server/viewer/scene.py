@@ -202,10 +202,12 @@ class TrialScene:
         else:
             self.rollouts.visible = False
         shown = set()
+        beliefs = np.asarray(debug.belief, dtype=np.float64).tolist()  # Python floats, one conversion per tick
+        goals = np.asarray(debug.intents, dtype=np.float64)[:, :2].tolist()
         for g, name in enumerate(debug.intent_names):
             node = self._ensure_intent(name)
-            belief = float(debug.belief[g]) if g < len(debug.belief) else 0.0
-            gx, gy = (float(v) for v in debug.intents[g][:2])
+            belief = beliefs[g] if g < len(beliefs) else 0.0
+            gx, gy = goals[g]
             self._assign(node, "position", (gx, gy, 0.08))
             self._assign(node, "scale", 0.5 + 1.5 * belief)
             self._assign(node, "opacity", 0.15 + 0.85 * belief)
