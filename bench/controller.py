@@ -26,7 +26,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.machine import stalls  # noqa: E402
+from bench.machine import machine  # noqa: E402
 from controller import STRATEGIES, HumanState, Observation, RobotState, make_controller  # noqa: E402
 from controller.critics import CriticData, build_critic  # noqa: E402
 from controller.dynamics import Trajectories  # noqa: E402
@@ -184,7 +184,7 @@ def main() -> None:
                 ratios.append({"strategy": strategy, **row,
                                "median_speedup": round(statistics.median(theirs) / statistics.median(ours), 2)})
                 print(json.dumps(results[-2]), json.dumps(results[-1]), file=sys.stderr)
-    print(json.dumps({"results": results, "ratio": ratios, "machine": {"stalls": stalls(10.0)}}))
+    print(json.dumps({"results": results, "ratio": ratios, "machine": machine(10.0)}))
 
 
 if __name__ == "__main__":

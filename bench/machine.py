@@ -1,7 +1,11 @@
 """How steady this machine is, measured with no project code, to read the other benchmarks' tails against.
 
-A virtual machine's CPU can be taken away for milliseconds at a time by its host. No code avoids that, so
-every p99 and every deadline miss measured here includes it. Two figures show how much:
+A virtual machine's CPU can be taken away for milliseconds at a time by its host, or shared with other
+guests so that everything runs slower for a while. No code avoids that, so every median, p99 and deadline
+miss measured here includes it. Three figures show how much:
+
+``speed``: the median time of a fixed piece of plain-Python arithmetic (100 000 loop iterations); runs of
+a benchmark taken when this figure differs are not comparable.
 
 ``stalls``: a busy loop reads the clock for ``seconds`` and records each gap of more than 1 ms between
 two readings (the process was not running): how often that happens, the share of time lost, the longest.
@@ -24,6 +28,21 @@ import time
 import numpy as np
 
 _GAP_S = 0.001
+
+
+def speed(repeats: int = 50) -> float:
+    """Median milliseconds of :func:`_work` over 100 000 iterations: how fast this machine is right now."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _work(100_000)
+        times.append(time.perf_counter() - t0)
+    return round(float(np.median(times)) * 1e3, 3)
+
+
+def machine(seconds: float = 10.0) -> dict[str, float | dict]:
+    """``speed`` and ``stalls``, as every benchmark reports them next to its own figures."""
+    return {"speed_ms": speed(), "stalls": stalls(seconds)}
 
 
 def stalls(seconds: float = 10.0) -> dict[str, float]:
@@ -104,7 +123,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=60.0, help="length of the paced loop")
     parser.add_argument("--work-ms", type=float, default=2.0, help="plain-Python work per tick")
     args = parser.parse_args()
-    print(json.dumps({"stalls": stalls(10.0), "paced_loop": paced_loop(args.seconds, args.work_ms)}))
+    print(json.dumps({**machine(10.0), "paced_loop": paced_loop(args.seconds, args.work_ms)}))
 
 
 if __name__ == "__main__":

@@ -35,7 +35,7 @@ import websockets  # noqa: E402
 from sqlmodel import Session  # noqa: E402
 
 import db  # noqa: E402
-from bench.machine import stalls  # noqa: E402
+from bench.machine import machine  # noqa: E402
 from server import access, participants, protocol  # noqa: E402
 from server.presets import seed_demo_studies  # noqa: E402
 from server.timing import server_ms  # noqa: E402
@@ -251,7 +251,7 @@ def main() -> None:
           f"{CONSOLES} consoles over {seconds:.0f} s (ws lag p50 {figures['ws_lag_p50_ms']:.1f} ms)")
     keys = ("submit_p50_ms", "submit_p99_ms", "ws_lag_p99_ms", "submit_server_p50_ms", "submit_server_p99_ms")
     out = {key: round(figures[key], 2) for key in keys}
-    print(json.dumps({**out, "machine": {"stalls": stalls(10.0)}}))
+    print(json.dumps({**out, "machine": machine(10.0)}))
 
 
 if __name__ == "__main__":

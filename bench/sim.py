@@ -3,7 +3,8 @@
 Prints one JSON object as the last line:
 {"realtime_factor": {"GL": x, "PL": x, "DPL": x, "SM": x, "NL": x},
  "runner": {"duration_s": 300, "p50_ms": x, "p99_ms": x, "deadline_misses": n},
- "machine": {"stalls": {...}, "paced_loop": {"duration_s", "work_ms", "p50_ms", "p99_ms", "deadline_misses"}}}
+ "machine": {"speed_ms": x, "stalls": {...},
+             "paced_loop": {"duration_s", "work_ms", "p50_ms", "p99_ms", "deadline_misses"}}}
 
 ``realtime_factor`` runs one full 6-traversal trial per strategy at the paper's settings (K = 250,
 T = 10, 20 Hz) on one torch thread, as fast as possible with the simulated clock. ``runner`` drives SM
@@ -26,7 +27,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.machine import paced_loop, stalls  # noqa: E402
+from bench.machine import machine, paced_loop  # noqa: E402
 from controller import STRATEGIES, make_controller  # noqa: E402
 from controller.links import SimConfig, SimLink  # noqa: E402
 from controller.runner import Runner, RunnerConfig  # noqa: E402
@@ -72,10 +73,7 @@ def main(argv: list[str] | None = None) -> None:
     torch.set_num_threads(1)
     duration = args.duration or (20.0 if args.quick else 300.0)
     result = {"realtime_factor": realtime_factors(args.seed), "runner": realtime_runner(duration, args.seed)}
-    result["machine"] = {
-        "stalls": stalls(10.0),
-        "paced_loop": paced_loop(duration, work_ms=result["runner"]["p50_ms"]),
-    }
+    result["machine"] = {**machine(10.0), "paced_loop": paced_loop(duration, work_ms=result["runner"]["p50_ms"])}
     print(json.dumps(result))
 
 

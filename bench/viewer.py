@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 from sqlmodel import Session  # noqa: E402
 
 import db  # noqa: E402
-from bench.machine import stalls  # noqa: E402
+from bench.machine import machine  # noqa: E402
 from controller import Event  # noqa: E402
 from db.models import Participant, Study, Trial  # noqa: E402
 from server.framestore import append_frames  # noqa: E402
@@ -163,7 +163,7 @@ def main() -> None:
     print(f"live frame (250 rollouts, 1 client): median {statistics.median(costs):.2f} ms, p99 {p99:.2f} ms")
     print(f"open {seconds:.0f} s trial for replay: median {statistics.median(opens):.3f} s over {len(opens)}")
     print(json.dumps({"live_frame_ms_p99": round(p99, 3), "open_replay_s": round(statistics.median(opens), 4),
-                      "machine": {"stalls": stalls(10.0)}}))
+                      "machine": machine(10.0)}))
 
 
 if __name__ == "__main__":
