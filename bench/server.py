@@ -12,18 +12,12 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import collections
 import json
 import multiprocessing
-import os
-import re
-import signal
 import socket
 import statistics
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -39,6 +33,7 @@ from bench.machine import machine  # noqa: E402
 from server import access, participants, protocol  # noqa: E402
 from server.presets import seed_demo_studies  # noqa: E402
 from server.timing import server_ms  # noqa: E402
+from tests.server.serve_process import ServeProcess  # noqa: E402
 
 TABLETS, CONSOLES = 20, 10
 
@@ -75,39 +70,9 @@ def prepare_database(url: str) -> tuple[list[str], int]:
     return codes, runner
 
 
-class Server:
-    def __init__(self, workdir: Path, url: str) -> None:
-        self.port = _free_port()
-        env = {**os.environ, "DATABASE_URL": url, "HALLWAY_DATA_DIR": str(workdir / "data"), "HALLWAY_SIM_SPEED": "1",
-               "HALLWAY_PAIRING_ATTEMPTS": "1000"}
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "server.cli", "serve", "--port", str(self.port)],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=workdir,
-        )
-        self.token = None
-        for line in self.process.stdout:
-            match = re.search(r"/login\?token=(\S+)", line)
-            if match:
-                self.token = match.group(1)
-                break
-        if self.token is None:
-            raise RuntimeError("hallway serve did not start")
-        self.base = f"http://127.0.0.1:{self.port}"
-        # Keep reading what the server prints: a full pipe would block its logging and so the server.
-        self.output: collections.deque[str] = collections.deque(maxlen=200)
-        self._drain = threading.Thread(target=lambda: self.output.extend(self.process.stdout), daemon=True)
-        self._drain.start()
-
-    def stop(self) -> str:
-        """Stop the server; returns the end of what it printed (for a failed run's diagnosis)."""
-        self.process.send_signal(signal.SIGINT)
-        try:
-            self.process.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
-        self._drain.join(timeout=5)
-        return "".join(self.output)
+def start_server(workdir: Path, url: str) -> ServeProcess:
+    # Failed pairing attempts are limited per client address, and all 20 tablets share one address here.
+    return ServeProcess(workdir, _free_port(), url, HALLWAY_PAIRING_ATTEMPTS="1000")
 
 
 async def _until(condition, timeout: float) -> None:
@@ -187,7 +152,7 @@ def consoles_main(base: str, cookie: str, seconds: float, out) -> None:
     out.put(lags)
 
 
-async def measure(server: Server, codes: list[str], runner: int, seconds: float) -> dict[str, float]:
+async def measure(server: ServeProcess, codes: list[str], runner: int, seconds: float) -> dict[str, float]:
     async with httpx.AsyncClient(base_url=server.base, timeout=10) as console:
 
         async def listening() -> bool:
@@ -240,7 +205,7 @@ def main() -> None:
         workdir = Path(tmp)
         url = f"sqlite:///{workdir / 'hallway.sqlite3'}"
         codes, runner = prepare_database(url)
-        server = Server(workdir, url)
+        server = start_server(workdir, url)
         try:
             figures = asyncio.run(measure(server, codes, runner, seconds))
         except BaseException:

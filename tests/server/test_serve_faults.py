@@ -7,20 +7,14 @@ are still there.
 
 from __future__ import annotations
 
-import collections
 import json
-import os
-import re
-import signal
-import subprocess
-import sys
-import threading
 import time
 from pathlib import Path
 
 import httpx
 import pytest
 
+from tests.server.serve_process import ServeProcess
 from tests.server.viewer.serving import free_port
 
 
@@ -43,35 +37,14 @@ def _wait(condition, timeout: float, what: str):
     pytest.fail(f"timed out after {timeout} s waiting for {what}")
 
 
-class Served:
+class Served(ServeProcess):
     """One `hallway serve` process and a console client logged in with its start-up token."""
 
     def __init__(self, tmp_path: Path, port: int) -> None:
-        env = {
-            **os.environ,
-            "DATABASE_URL": f"sqlite:///{tmp_path / 'hallway.sqlite3'}",
-            "HALLWAY_DATA_DIR": str(tmp_path / "data"),
-            "HALLWAY_SIM_SPEED": "1",
-        }
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "server.cli", "serve", "--port", str(port)],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path,
-        )
-        self.base = f"http://127.0.0.1:{port}"
-        token = None
-        for line in self.process.stdout:
-            match = re.search(r"/login\?token=(\S+)", line)
-            if match:
-                token = match.group(1)
-                break
-        assert token, "hallway serve printed the console URL with its token"
-        # Keep reading what the server prints: a full pipe would block its logging and so the server.
-        self.output: collections.deque[str] = collections.deque(maxlen=200)
-        self._drain = threading.Thread(target=lambda: self.output.extend(self.process.stdout), daemon=True)
-        self._drain.start()
+        super().__init__(tmp_path, port, f"sqlite:///{tmp_path / 'hallway.sqlite3'}")
         self.client = httpx.Client(base_url=self.base, timeout=10)
         _wait(self._up, 30, "the server to answer")
-        assert self.client.post("/api/auth/token", json={"token": token}).status_code == 200
+        assert self.client.post("/api/auth/token", json={"token": self.token}).status_code == 200
         _wait(lambda: self.client.get("/api/robot").json()["process"] == "ready", 60, "the controller process")
 
     def _up(self) -> bool:
@@ -80,16 +53,9 @@ class Served:
         except httpx.TransportError:
             return False
 
-    def stop(self) -> None:
+    def stop(self) -> str:
         self.client.close()
-        if self.process.poll() is None:
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
-        self._drain.join(timeout=5)
+        return super().stop()
 
 
 def _participant_at_trial_one(served: Served) -> int:
