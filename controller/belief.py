@@ -93,8 +93,10 @@ def probability_of(costs: torch.Tensor, index: int, inattention: float) -> torch
     Uses P_i = 1 / sum_j exp((C_i - C_j)/lambda): every exponent is a cost difference, so lambda -> 0+
     gives exactly 0 or 1 (ties 1/n) and lambda = inf gives 1/n, with no overflow to NaN. This is the form
     the legibility critic evaluates over (G, K, T) rollouts: reducing over a short leading axis is an
-    elementwise pass, where a softmax over a short last axis is many times slower.
+    elementwise pass, where a softmax over a short last axis is many times slower. The powers are taken
+    base 2 (exp(a) = 2^(a / ln 2)): torch hands exp of a few thousand values to its thread pool, which costs
+    more than it saves at this size, and exp2 stays on the calling thread.
     """
     if not 0 <= index < costs.shape[0]:
         raise ValueError(f"index must be in [0, {costs.shape[0] - 1}], got {index!r}")
-    return (costs[index] - costs).mul_(_scale(inattention)).exp_().sum(dim=0).reciprocal_()
+    return (costs[index] - costs).mul_(_scale(inattention) / math.log(2.0)).exp2_().sum(dim=0).reciprocal_()

@@ -96,12 +96,13 @@ class MPPI:
         weights = torch.softmax(total * (-1.0 / cfg.temperature), dim=0)  # softmax shifts by the max itself
         # update
         self.mean = (weights @ controls.view(cfg.samples, -1)).view(cfg.horizon, 2)
-        plan_v, plan_omega = self.mean.unbind(-1)
-        plan = rollout(x, y, yaw, plan_v.unsqueeze(0), plan_omega.unsqueeze(0), cfg.dt)
+        mean = self.mean.numpy()
+        plan = rollout(x, y, yaw, mean[None, :, 0], mean[None, :, 1], cfg.dt)
         top_costs, top_index = torch.topk(total, cfg.top_n, largest=False)  # ascending
-        lowest = top_costs[0] if cfg.top_n else total.min()
+        top_costs = top_costs.numpy()
+        lowest = float(top_costs[0]) if cfg.top_n else float(total.min())
         averaged = (parts @ weights).tolist() if names else []
-        v0, omega0 = self.mean[0].tolist()
+        v0, omega0 = float(mean[0, 0]), float(mean[0, 1])
         start = (x, y, yaw)
         return MPPIResult(
             v=min(max(v0, limits.v_min), limits.v_max),
@@ -109,7 +110,7 @@ class MPPI:
             plan_controls=self.mean,
             plan_states=plan.states(start)[0],
             top_states=trajectories.states(start, top_index.numpy()),
-            top_costs=top_costs.numpy(),
+            top_costs=top_costs,
             breakdown=dict(zip(names, averaged, strict=True)),
-            min_cost=float(lowest),
+            min_cost=lowest,
         )

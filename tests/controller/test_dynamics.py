@@ -1,5 +1,6 @@
 import math
 
+import numpy as np
 import pytest
 import torch
 
@@ -45,3 +46,15 @@ def test_batched_shapes_and_independent_samples():
     states = traj.states((0.0, 0.0, 0.3))
     assert states.shape == (k, t + 1, 3)
     assert states[:, 0].tolist() == [[0.0, 0.0, pytest.approx(0.3)]] * k
+
+
+def test_numpy_controls_roll_out_like_tensors():
+    v = torch.rand(3, 8) * 0.33
+    omega = (torch.rand(3, 8) - 0.5) * 3
+    tensors = rollout(0.2, -1.0, 0.7, v, omega, 0.3)
+    arrays = rollout(0.2, -1.0, 0.7, v.numpy(), omega.numpy(), 0.3)
+    for name in ("x", "y", "yaw", "step_length", "dx", "dy"):
+        expected, got = getattr(tensors, name).numpy(), getattr(arrays, name)
+        assert got.dtype == np.float32, name
+        assert np.allclose(got, expected, atol=1e-6), name
+    assert np.allclose(arrays.states((0.2, -1.0, 0.7)), tensors.states((0.2, -1.0, 0.7)), atol=1e-6)
