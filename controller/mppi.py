@@ -64,19 +64,21 @@ class MPPI:
         self.mean = torch.zeros(self.config.horizon, 2) if mean is None else mean.clone()
 
     def shift(self, elapsed: float) -> None:
-        """Advance the warm start by ``elapsed`` seconds, repeating the last control at the end."""
+        """Advance the warm start by ``elapsed`` seconds, repeating the last control at the end.
+
+        The mean is a few numbers, so this is numpy arithmetic on the tensor's memory.
+        """
         if elapsed <= 0.0:
             return
         steps = elapsed / self.config.dt
         whole = min(int(math.floor(steps)), self.config.horizon)
-        mean = self.mean
-        if whole:
-            mean = torch.cat([mean[whole:], mean[-1:].expand(whole, 2)])
+        mean = self.mean.numpy()
+        # a new array either way: the previous mean may still be referenced by the last result
+        mean = np.concatenate((mean[whole:], np.repeat(mean[-1:], whole, axis=0))) if whole else mean.copy()
         frac = steps - math.floor(steps)
         if frac > 0.0:
-            ahead = torch.cat([mean[1:], mean[-1:]])
-            mean = torch.lerp(mean, ahead, frac)
-        self.mean = mean
+            mean[:-1] += frac * (mean[1:] - mean[:-1])
+        self.mean = torch.from_numpy(mean)
 
     def solve(self, x: float, y: float, yaw: float, cost: CostFunction) -> MPPIResult:
         """Sample, score and update from the state (x, y, yaw); returns the control to apply now."""

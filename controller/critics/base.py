@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from functools import cached_property
 from typing import ClassVar
 
 import torch
@@ -65,6 +66,11 @@ class CriticData:
     @property
     def n_humans(self) -> int:
         return int(self.human_x.shape[0])
+
+    @cached_property
+    def human_gap(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """Robot minus predicted human position at each step, (K, H, T) each; computed once for all critics."""
+        return self.traj.x.unsqueeze(1) - self.human_x, self.traj.y.unsqueeze(1) - self.human_y
 
 
 @dataclass(frozen=True)

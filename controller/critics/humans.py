@@ -26,7 +26,7 @@ class HumanCritic(Critic):
     def score(self, data: CriticData) -> torch.Tensor:
         if data.n_humans == 0:
             return data.zeros()
-        distance = torch.hypot(data.traj.x.unsqueeze(1) - data.human_x, data.traj.y.unsqueeze(1) - data.human_y)
+        distance = torch.hypot(*data.human_gap)
         contact = data.hallway.combined_radius + self.safety_margin
         per_step = torch.rsub(distance, self.comfort_radius).clamp_(min=0.0).square_().mul_(self.weight)
         return per_step.add_(distance < contact, alpha=self.collision_cost).sum(dim=(1, 2))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 
+import numpy as np
 import torch
 
 from controller.critics.base import Critic, CriticData
@@ -21,7 +22,8 @@ class SmoothnessCritic(Critic):
 
     def score(self, data: CriticData) -> torch.Tensor:
         u = data.controls
-        previous = torch.tensor([[[data.prev_v, data.prev_omega]]], dtype=u.dtype).expand(u.shape[0], 1, 2)
+        previous = torch.from_numpy(np.array([data.prev_v, data.prev_omega], dtype=np.float32))
+        previous = previous.expand(u.shape[0], 1, 2)
         changes = torch.diff(u, dim=1, prepend=previous).square_()
         weights = _channel_weights(self.v_weight * self.weight, self.omega_weight * self.weight)
         return changes.mul_(weights).view(u.shape[0], -1).sum(dim=1)

@@ -40,10 +40,9 @@ class SocialMomentumCritic(Critic):
             return data.zeros()
         traj, dt = data.traj, data.dt
         # Relative motion over one step (displacements, not velocities): L * dt, with the same sign as L.
-        step_x = traj.dx.unsqueeze(1) - (data.human_vx * dt)[:, None]
-        step_y = traj.dy.unsqueeze(1) - (data.human_vy * dt)[:, None]
-        momentum_dt = pair_momentum(traj.x.unsqueeze(1) - data.human_x, traj.y.unsqueeze(1) - data.human_y,
-                                    step_x, step_y)
+        step_x = torch.sub(traj.dx.unsqueeze(1), data.human_vx[:, None], alpha=dt)
+        step_y = torch.sub(traj.dy.unsqueeze(1), data.human_vy[:, None], alpha=dt)
+        momentum_dt = pair_momentum(*data.human_gap, step_x, step_y)
         agree = (momentum_dt * data.side[:, None]) >= 0.0
         reward = momentum_dt.abs_().mul_(-self.reward / dt)
         per_human = torch.where(agree, reward, self.flip_penalty).sum(dim=2)

@@ -24,8 +24,10 @@ class WallCritic(Critic):
 
     def score(self, data: CriticData) -> torch.Tensor:
         hall = data.hallway
-        side = torch.rsub(data.traj.x.abs(), hall.half_width - hall.robot_radius)
-        ends = torch.rsub(data.traj.y.abs(), hall.half_length - hall.robot_radius)
-        clearance = torch.minimum(side, ends)
-        per_step = torch.rsub(clearance, self.margin).clamp_(min=0.0).square_().mul_(self.weight)
-        return per_step.add_(clearance < 0.0, alpha=self.collision_cost).sum(dim=1)
+        # How far each step reaches into the soft zone, margin - clearance: beyond the margin it touches.
+        soft_x = hall.half_width - hall.robot_radius - self.margin
+        soft_y = hall.half_length - hall.robot_radius - self.margin
+        excess = torch.maximum(data.traj.x.abs().sub_(soft_x), data.traj.y.abs().sub_(soft_y))
+        touching = excess > self.margin
+        per_step = excess.clamp_(min=0.0).square_().mul_(self.weight)
+        return per_step.add_(touching, alpha=self.collision_cost).sum(dim=1)
