@@ -8,7 +8,10 @@ Each step sees a head-on scene (robot leaving its goal, a person walking toward 
 every tick, as in a trial. ``ours`` times ``Controller.step`` end to end (strategy, solve, debug record).
 ``pytorch-mppi`` runs the library's ``MPPI.command`` with the same unicycle step, the same critic objects
 evaluated one horizon step at a time (its Python loop over the horizon), the same noise and temperature,
-and the strategy's intent choice computed once per tick outside the timed region.
+and the strategy's intent choice computed once per tick outside the timed region. The two are timed in
+alternating chunks, so a host whose speed drifts during the run shifts both alike.
+``pool_cpu_ms_per_step`` is the CPU time torch's thread pool spent per step of ours (0 when every
+operation stayed on the calling thread).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import argparse
 import gc
 import json
 import math
+import os
 import statistics
 import sys
 import time
@@ -32,6 +36,7 @@ from controller.critics import CriticData, build_critic  # noqa: E402
 from controller.dynamics import Trajectories  # noqa: E402
 from controller.prediction import predict_constant_velocity  # noqa: E402
 
+CHUNKS = 10
 SETTINGS = {"paper": {"samples": 250, "horizon": 10, "dt": 0.3}, "nav2": {"samples": 2000, "horizon": 56, "dt": 0.05}}
 
 
@@ -47,20 +52,26 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, int(math.ceil(q * len(ordered))) - 1)]
 
 
-def time_ours(strategy: str, setting: dict, steps: int) -> list[float]:
+def ours_timer(strategy: str, setting: dict):
+    """Our controller, warmed up; returns run(n) -> the next n step latencies (ms)."""
     ctrl = make_controller(strategy, **setting)
     ctrl.go()
     for i in range(20):
         ctrl.step(scene(i))
-    gc.collect()
-    gc.freeze()  # as the runner does before its loop
-    out = []
-    for i in range(20, 20 + steps):
-        obs = scene(i)
-        start = time.perf_counter()
-        ctrl.step(obs)
-        out.append((time.perf_counter() - start) * 1e3)
-    return out
+    tick = iter(range(20, 1 << 62))
+
+    def run(n: int) -> list[float]:
+        gc.collect()
+        gc.freeze()  # as the runner does before its loop
+        out = []
+        for _ in range(n):
+            obs = scene(next(tick))
+            start = time.perf_counter()
+            ctrl.step(obs)
+            out.append((time.perf_counter() - start) * 1e3)
+        return out
+
+    return run
 
 
 def baseline_controller(strategy: str, setting: dict):
@@ -146,20 +157,38 @@ def _tensor_or_none(values):
     return None if values is None else torch.as_tensor(values, dtype=torch.float32)
 
 
-def time_baseline(strategy: str, setting: dict, steps: int) -> list[float]:
+def baseline_timer(strategy: str, setting: dict):
+    """pytorch-mppi set up like ours, warmed up; returns run(n) -> the next n ``command`` latencies (ms)."""
     lib, prepare = baseline_controller(strategy, setting)
-    out = []
     with torch.inference_mode():
         for i in range(10):
             lib.command(prepare(scene(i)))
+    tick = iter(range(10, 1 << 62))
+
+    def run(n: int) -> list[float]:
         gc.collect()
         gc.freeze()
-        for i in range(10, 10 + steps):
-            state = prepare(scene(i))
-            start = time.perf_counter()
-            lib.command(state)
-            out.append((time.perf_counter() - start) * 1e3)
-    return out
+        out = []
+        with torch.inference_mode():
+            for _ in range(n):
+                state = prepare(scene(next(tick)))
+                start = time.perf_counter()
+                lib.command(state)
+                out.append((time.perf_counter() - start) * 1e3)
+        return out
+
+    return run
+
+
+def pool_cpu_s() -> float:
+    """CPU seconds used so far by this process's threads other than the main one (torch's thread pool)."""
+    me, total = os.getpid(), 0
+    for task in os.listdir(f"/proc/{me}/task"):
+        if int(task) != me:
+            with open(f"/proc/{me}/task/{task}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            total += int(fields[11]) + int(fields[12])
+    return total / os.sysconf("SC_CLK_TCK")
 
 
 def main() -> None:
@@ -175,12 +204,22 @@ def main() -> None:
         for name, setting in SETTINGS.items():
             for strategy in args.strategies:
                 row = {"samples": setting["samples"], "horizon": setting["horizon"], "threads": threads}
-                ours = time_ours(strategy, setting, steps[name])
-                theirs = time_baseline(strategy, setting, base_steps[name])
+                run_ours, run_theirs = ours_timer(strategy, setting), baseline_timer(strategy, setting)
+                # The thread pool's CPU over steps of ours alone, once threads woken by earlier work sleep again.
+                time.sleep(0.5)
+                before = pool_cpu_s()
+                pool_steps = len(run_ours(steps[name] // CHUNKS))
+                pool = pool_cpu_s() - before
+                # Alternate in chunks so that a host that speeds up or slows down affects both alike.
+                ours, theirs = [], []
+                for _ in range(CHUNKS):
+                    ours += run_ours(steps[name] // CHUNKS)
+                    theirs += run_theirs(base_steps[name] // CHUNKS)
                 for impl, times in (("ours", ours), ("pytorch-mppi", theirs)):
                     results.append({"impl": impl, "strategy": strategy, **row,
                                     "median_ms": round(statistics.median(times), 4),
                                     "p99_ms": round(percentile(times, 0.99), 4)})
+                results[-2]["pool_cpu_ms_per_step"] = round(pool * 1e3 / pool_steps, 4)
                 ratios.append({"strategy": strategy, **row,
                                "median_speedup": round(statistics.median(theirs) / statistics.median(ours), 2)})
                 print(json.dumps(results[-2]), json.dumps(results[-1]), file=sys.stderr)
