@@ -11,7 +11,8 @@ evaluated one horizon step at a time (its Python loop over the horizon), the sam
 and the strategy's intent choice computed once per tick outside the timed region. The two are timed in
 alternating chunks, so a host whose speed drifts during the run shifts both alike.
 ``pool_cpu_ms_per_step`` is the CPU time torch's thread pool spent per step of ours (0 when every
-operation stayed on the calling thread).
+operation stayed on the calling thread). ``machine.block`` is the tail of a fixed 0.5 ms of plain Python
+timed the same way: the p99 over median that this machine adds to identical work.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.machine import machine  # noqa: E402
+from bench.machine import block, machine  # noqa: E402
 from controller import STRATEGIES, HumanState, Observation, RobotState, make_controller  # noqa: E402
 from controller.critics import CriticData, build_critic  # noqa: E402
 from controller.dynamics import Trajectories  # noqa: E402
@@ -223,7 +224,7 @@ def main() -> None:
                 ratios.append({"strategy": strategy, **row,
                                "median_speedup": round(statistics.median(theirs) / statistics.median(ours), 2)})
                 print(json.dumps(results[-2]), json.dumps(results[-1]), file=sys.stderr)
-    print(json.dumps({"results": results, "ratio": ratios, "machine": machine(10.0)}))
+    print(json.dumps({"results": results, "ratio": ratios, "machine": {**machine(10.0), "block": block(0.5)}}))
 
 
 if __name__ == "__main__":

@@ -14,6 +14,9 @@ two readings (the process was not running): how often that happens, the share of
 Python arithmetic of a given length instead of a controller tick, with the same latency and miss
 accounting as ``controller/runner.py``. Its p99 and misses are what the runner cannot beat on this machine.
 
+``block``: a fixed block of plain Python of a given length (about one controller step) timed back to back;
+its p99 over its median is the tail this machine adds to any sub-millisecond measurement of identical work.
+
 Run alone it prints both as JSON; ``bench/sim.py``, ``bench/controller.py``, ``bench/server.py`` and
 ``bench/viewer.py`` include them in their own output.
 """
@@ -118,12 +121,25 @@ def paced_loop(seconds: float = 60.0, work_ms: float = 2.0, rate_hz: float = 20.
     }
 
 
+def block(work_ms: float = 0.5, repeats: int = 2000) -> dict[str, float]:
+    """Median and p99 of the same ``work_ms`` of plain Python timed ``repeats`` times in a row."""
+    iterations = _iterations_for(work_ms)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _work(iterations)
+        times.append((time.perf_counter() - t0) * 1e3)
+    median, p99 = float(np.median(times)), float(np.percentile(times, 99))
+    return {"work_ms": work_ms, "median_ms": round(median, 3), "p99_ms": round(p99, 3),
+            "p99_over_median": round(p99 / median, 2)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0, help="length of the paced loop")
     parser.add_argument("--work-ms", type=float, default=2.0, help="plain-Python work per tick")
     args = parser.parse_args()
-    print(json.dumps({**machine(10.0), "paced_loop": paced_loop(args.seconds, args.work_ms)}))
+    print(json.dumps({**machine(10.0), "block": block(), "paced_loop": paced_loop(args.seconds, args.work_ms)}))
 
 
 if __name__ == "__main__":
