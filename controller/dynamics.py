@@ -1,7 +1,7 @@
 """Unicycle dynamics of a differential-drive base, rolled out for every sample and step at once.
 
 Each step integrates the arc exactly: with heading change d = omega*dt, the chord of the arc has length
-v*dt*sinc(d/2) and points along the mid-step heading, which reduces to the straight segment v*dt when
+v*dt*sin(d/2)/(d/2) and points along the mid-step heading, which reduces to the straight segment v*dt when
 omega = 0 and needs no special case. Headings come from a cumulative sum of omega*dt and positions from a
 cumulative sum of the chords, so there is no Python loop over samples or steps.
 
@@ -61,11 +61,16 @@ def rollout(x0: float, y0: float, yaw0: float, v: Array, omega: Array, dt: float
     turn = omega * dt
     yaw = xp.cumsum(turn, 1)
     yaw += yaw0
-    mid_heading = yaw - 0.5 * turn
+    half_turn = 0.5 * turn
+    mid_heading = yaw - half_turn
     step_length = v * dt
-    chord = xp.sinc(turn * (0.5 / math.pi))
-    chord *= step_length
-    step = torch.polar(chord, mid_heading) if is_tensor else chord * np.exp(1j * mid_heading)
+    if is_tensor:  # j0(x) = sin(x)/x, 1 at 0: the same as torch's sinc(x/pi) at half its cost
+        chord = torch.special.spherical_bessel_j0(half_turn)
+        chord *= step_length
+        step = torch.polar(chord, mid_heading)
+    else:
+        chord = np.sinc(half_turn / math.pi) * step_length
+        step = chord * np.exp(1j * mid_heading)
     dx, dy = step.real, step.imag
     x = xp.cumsum(dx, 1)  # contiguous again, unlike the interleaved real and imaginary parts
     x += x0
