@@ -24,30 +24,8 @@ from sqlalchemy import create_engine, text  # noqa: E402
 from sqlmodel import Session  # noqa: E402
 
 import db  # noqa: E402
-from db.models import Participant, Study, Trial  # noqa: E402
 from server.framestore import append_frames, read_frames  # noqa: E402
-from tests.server.factories import simulated_trial_frames  # noqa: E402
-
-
-def _trial(session: Session) -> int:
-    study = Study(
-        name=f"bench-{uuid.uuid4().hex[:8]}",
-        conditions=[{"code": "DPL", "label": "", "preset": {}}],
-        instruments=[],
-        practice_preset={},
-        consent_form_text="bench",
-        consent_form_sha256="0" * 64,
-        consent_form_version="1",
-    )
-    session.add(study)
-    session.commit()
-    participant = Participant(study_id=study.id, code="P001", counterbalance_row=0, condition_order=["DPL"])
-    session.add(participant)
-    session.commit()
-    trial = Trial(participant_id=participant.id, index=1, condition="DPL", controller_config={}, seed=0)
-    session.add(trial)
-    session.commit()
-    return trial.id
+from tests.server.factories import simulated_trial_frames, stored_trial  # noqa: E402
 
 
 def measure(engine, frames, repeats: int) -> dict[str, float]:
@@ -55,7 +33,7 @@ def measure(engine, frames, repeats: int) -> dict[str, float]:
     writes, reads = [], []
     for _ in range(repeats):
         with Session(engine, expire_on_commit=False) as session:
-            trial_id = _trial(session)
+            trial_id = stored_trial(session)
             start = time.perf_counter()
             for chunk in range(0, len(frames), 20):
                 append_frames(session, trial_id, frames[chunk : chunk + 20])

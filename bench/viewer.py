@@ -32,11 +32,10 @@ from sqlmodel import Session  # noqa: E402
 import db  # noqa: E402
 from bench.machine import machine  # noqa: E402
 from controller import Event  # noqa: E402
-from db.models import Participant, Study, Trial  # noqa: E402
 from server.framestore import append_frames  # noqa: E402
 from server.viewer import ViewerHub, load_trial  # noqa: E402
 from server.viewer.sessions import LiveSession  # noqa: E402
-from tests.server.factories import simulated_trial_frames  # noqa: E402
+from tests.server.factories import simulated_trial_frames, stored_trial  # noqa: E402
 from tests.server.viewer.viser_client import HeadlessViser  # noqa: E402
 
 
@@ -52,25 +51,9 @@ def _with_go(frames):
 
 def _store(engine, frames) -> int:
     with Session(engine, expire_on_commit=False) as session:
-        study = Study(
-            name="bench-viewer",
-            conditions=[{"code": "DPL", "label": "", "preset": {}}],
-            instruments=[],
-            practice_preset={},
-            consent_form_text="bench",
-            consent_form_sha256="0" * 64,
-            consent_form_version="1",
-        )
-        session.add(study)
-        session.commit()
-        participant = Participant(study_id=study.id, code="P001", counterbalance_row=0, condition_order=["DPL"])
-        session.add(participant)
-        session.commit()
-        trial = Trial(participant_id=participant.id, index=1, condition="DPL", controller_config={}, seed=0)
-        session.add(trial)
-        session.commit()
-        append_frames(session, trial.id, frames, chunk_seconds=1.0)
-        return trial.id
+        trial_id = stored_trial(session)
+        append_frames(session, trial_id, frames, chunk_seconds=1.0)
+        return trial_id
 
 
 class _Loop:

@@ -1,10 +1,12 @@
-"""Test and benchmark data in one place: a simulated trial's frames and an exact frame comparison."""
+"""Test and benchmark data in one place: a simulated trial's frames, an exact frame comparison, and a stored
+trial row to record them against."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from sqlmodel import Session, func, select
 
 from controller.types import (
     Command,
@@ -17,6 +19,7 @@ from controller.types import (
     PoseSample,
     RobotState,
 )
+from db.models import Participant, Study, Trial
 
 MOCAP_HZ = 120
 CONTROL_HZ = 20
@@ -120,3 +123,32 @@ def assert_frames_equal(left: list[Frame], right: list[Frame]) -> None:
                 assert np.array_equal(value, other), name
             else:
                 assert value == other and type(value) is type(other), name
+
+
+def stored_trial(session: Session, *, seed: int = 0, status: str | None = None) -> int:
+    """Store one DPL trial of a new participant (P001, P002, ...) in the database's study, made if absent."""
+    study = session.exec(select(Study)).first()
+    if study is None:
+        study = Study(
+            name="synthetic",
+            conditions=[{"code": "DPL", "label": "", "preset": {}}],
+            instruments=[],
+            practice_preset={},
+            consent_form_text="form",
+            consent_form_sha256="0" * 64,
+            consent_form_version="1",
+        )
+        session.add(study)
+        session.commit()
+    enrolled = session.exec(select(func.count()).select_from(Participant).where(Participant.study_id == study.id)).one()
+    participant = Participant(
+        study_id=study.id, code=f"P{enrolled + 1:03d}", counterbalance_row=0, condition_order=["DPL"]
+    )
+    session.add(participant)
+    session.commit()
+    trial = Trial(participant_id=participant.id, index=1, condition="DPL", controller_config={}, seed=seed)
+    if status is not None:
+        trial.status = status
+    session.add(trial)
+    session.commit()
+    return trial.id

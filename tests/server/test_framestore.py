@@ -7,7 +7,7 @@ import pytest
 from sqlmodel import select
 
 from controller.types import Event as FrameEvent
-from db.models import Event, FrameChunk, Participant, Study, Trial
+from db.models import Event, FrameChunk
 from server.errors import InvalidInputError, NotFoundError
 from server.framestore import (
     append_frames,
@@ -18,7 +18,7 @@ from server.framestore import (
     split_by_second,
     unpack_arrays,
 )
-from tests.server.factories import assert_frames_equal, simulated_trial_frames
+from tests.server.factories import assert_frames_equal, simulated_trial_frames, stored_trial
 
 
 @pytest.fixture(scope="module")
@@ -28,24 +28,7 @@ def trial_frames():
 
 @pytest.fixture
 def trial_id(session) -> int:
-    study = Study(
-        name="frames",
-        conditions=[{"code": "DPL", "label": "", "preset": {}}],
-        instruments=[],
-        practice_preset={},
-        consent_form_text="form",
-        consent_form_sha256="0" * 64,
-        consent_form_version="1",
-    )
-    session.add(study)
-    session.commit()
-    participant = Participant(study_id=study.id, code="P001", counterbalance_row=0, condition_order=["DPL"])
-    session.add(participant)
-    session.commit()
-    trial = Trial(participant_id=participant.id, index=1, condition="DPL", controller_config={}, seed=3)
-    session.add(trial)
-    session.commit()
-    return trial.id
+    return stored_trial(session, seed=3)
 
 
 def test_eighty_second_trial_round_trips_exactly(session, engine, trial_id, trial_frames):

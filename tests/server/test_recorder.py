@@ -18,7 +18,7 @@ from sqlmodel import Session, select
 
 import db
 from controller.types import Event as FrameEvent
-from db.models import AuditLog, Event, FrameChunk, Participant, Study, Trial, TrialStatus
+from db.models import AuditLog, Event, FrameChunk, Trial, TrialStatus
 from server.framestore import append_frames, read_frames
 from server.recorder import (
     BEHIND_EVENT,
@@ -29,32 +29,13 @@ from server.recorder import (
     recover_interrupted_trials,
 )
 from server.telemetry import TelemetryBus
-from tests.server.factories import assert_frames_equal, simulated_trial_frames
+from tests.server.factories import assert_frames_equal, simulated_trial_frames, stored_trial
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def make_trial(session: Session, *, status: str = TrialStatus.RUNNING.value, code: str = "P001") -> int:
-    study = session.exec(select(Study)).first()
-    if study is None:
-        study = Study(
-            name="recorder",
-            conditions=[{"code": "DPL", "label": "", "preset": {}}],
-            instruments=[],
-            practice_preset={},
-            consent_form_text="form",
-            consent_form_sha256="0" * 64,
-            consent_form_version="1",
-        )
-        session.add(study)
-        session.commit()
-    participant = Participant(study_id=study.id, code=code, counterbalance_row=0, condition_order=["DPL"])
-    session.add(participant)
-    session.commit()
-    trial = Trial(participant_id=participant.id, index=1, condition="DPL", controller_config={}, seed=3, status=status)
-    session.add(trial)
-    session.commit()
-    return trial.id
+def make_trial(session: Session, *, status: str = TrialStatus.RUNNING.value) -> int:
+    return stored_trial(session, seed=3, status=status)
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +50,7 @@ def factory(engine):
 
 def test_every_published_frame_and_event_is_stored_in_order(engine, session, factory, frames):
     trial_id = make_trial(session)
-    other_id = make_trial(session, code="P002")
+    other_id = make_trial(session)
     bus = TelemetryBus()
     recorder = Recorder(bus, factory)
     recorder.start()
@@ -230,7 +211,7 @@ def test_bad_settings_are_refused_naming_the_field():
 
 def test_restart_marks_running_trials_interrupted_and_keeps_their_frames(session, frames):
     running = make_trial(session)
-    completed = make_trial(session, status=TrialStatus.COMPLETED.value, code="P002")
+    completed = make_trial(session, status=TrialStatus.COMPLETED.value)
     append_frames(session, running, frames[:45], chunk_seconds=1.0)
     recovered = recover_interrupted_trials(session)
     assert [(r.trial_id, r.frames, r.last_t) for r in recovered] == [(running, 45, frames[44].t)]
