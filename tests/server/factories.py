@@ -125,21 +125,25 @@ def assert_frames_equal(left: list[Frame], right: list[Frame]) -> None:
                 assert value == other and type(value) is type(other), name
 
 
+def stored_study(session: Session, conditions: tuple[str, ...] = ("DPL",)) -> Study:
+    """Store a study with the given condition codes and no instruments, to hang synthetic trials on."""
+    study = Study(
+        name="synthetic",
+        conditions=[{"code": code, "label": "", "preset": {}} for code in conditions],
+        instruments=[],
+        practice_preset={},
+        consent_form_text="form",
+        consent_form_sha256="0" * 64,
+        consent_form_version="1",
+    )
+    session.add(study)
+    session.commit()
+    return study
+
+
 def stored_trial(session: Session, *, seed: int = 0, status: str | None = None) -> int:
     """Store one DPL trial of a new participant (P001, P002, ...) in the database's study, made if absent."""
-    study = session.exec(select(Study)).first()
-    if study is None:
-        study = Study(
-            name="synthetic",
-            conditions=[{"code": "DPL", "label": "", "preset": {}}],
-            instruments=[],
-            practice_preset={},
-            consent_form_text="form",
-            consent_form_sha256="0" * 64,
-            consent_form_version="1",
-        )
-        session.add(study)
-        session.commit()
+    study = session.exec(select(Study)).first() or stored_study(session)
     enrolled = session.exec(select(func.count()).select_from(Participant).where(Participant.study_id == study.id)).one()
     participant = Participant(
         study_id=study.id, code=f"P{enrolled + 1:03d}", counterbalance_row=0, condition_order=["DPL"]

@@ -10,8 +10,9 @@ from sqlmodel import Session
 import db
 from controller.simulate import simulate
 from controller.types import Event as FrameEvent
-from db.models import Participant, Study, Trial
+from db.models import Participant, Trial
 from server.framestore import append_frames
+from tests.server.factories import stored_study
 
 ESTOP_AT = 4.0
 ESTOP_RESET_AT = 4.5
@@ -47,17 +48,7 @@ def record_trials(template, folder) -> Recorded:
     engine = db.make_engine(f"sqlite:///{path}")
     frames, config = {}, {}
     with Session(engine, expire_on_commit=False) as session:
-        study = Study(
-            name="viewer",
-            conditions=[{"code": "DPL", "label": "", "preset": {}}, {"code": "NL", "label": "", "preset": {}}],
-            instruments=[],
-            practice_preset={},
-            consent_form_text="form",
-            consent_form_sha256="0" * 64,
-            consent_form_version="1",
-        )
-        session.add(study)
-        session.commit()
+        study = stored_study(session, ("DPL", "NL"))
         participant = Participant(study_id=study.id, code="P001", counterbalance_row=0, condition_order=["DPL", "NL"])
         session.add(participant)
         session.commit()
