@@ -7,8 +7,9 @@ cumulative sum of the chords, so there is no Python loop over samples or steps.
 
 Each chord is the complex number ``polar(length, heading)``: one operation where cos and sin would be
 two, and one that stays on the calling thread, where torch hands cos and sin of a few thousand values
-to its thread pool at a cost above the saving. The same function rolls out torch tensors (the K samples
-of a solve) and numpy arrays (the one plan kept for display, where tiny numpy operations cost less).
+to its thread pool at a cost above the saving. The one plan a solve keeps for display is rolled out by
+:func:`plan_states` in plain floats, the same arc step by step: for T numbers a loop costs less than
+array operations.
 """
 
 from __future__ import annotations
@@ -19,30 +20,28 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-Array = torch.Tensor | np.ndarray
-
 
 @dataclass(frozen=True)
 class Trajectories:
-    """States after each step, shape (K, T) each, torch tensors or numpy arrays as rolled out.
+    """States after each step, shape (K, T) each.
 
     ``step_length`` is the arc length of each step; ``dx``/``dy`` its displacement, so ``dx / dt`` is the
     robot's mean world-frame velocity over the step.
     """
 
-    x: Array
-    y: Array
-    yaw: Array
-    step_length: Array
-    dx: Array
-    dy: Array
+    x: torch.Tensor
+    y: torch.Tensor
+    yaw: torch.Tensor
+    step_length: torch.Tensor
+    dx: torch.Tensor
+    dy: torch.Tensor
 
     def states(self, start: tuple[float, float, float], index: np.ndarray | None = None) -> np.ndarray:
         """(K, T+1, 3) states after ``start`` (x0, y0, yaw0), only the samples in ``index`` if given.
 
         A numpy array: it is for display and recording, and a few samples are cheaper to gather there.
         """
-        x, y, yaw = _numpy(self.x), _numpy(self.y), _numpy(self.yaw)
+        x, y, yaw = self.x.numpy(), self.y.numpy(), self.yaw.numpy()
         if index is not None:
             x, y, yaw = x[index], y[index], yaw[index]
         out = np.empty((x.shape[0], x.shape[1] + 1, 3), dtype=x.dtype)
@@ -51,33 +50,34 @@ class Trajectories:
         return out
 
 
-def rollout(x0: float, y0: float, yaw0: float, v: Array, omega: Array, dt: float) -> Trajectories:
-    """Integrate controls ``v``, ``omega`` of shape (K, T) from the state (x0, y0, yaw0).
-
-    ``v`` and ``omega`` are both torch tensors or both numpy arrays; the result is of the same kind.
-    """
-    is_tensor = isinstance(v, torch.Tensor)
-    xp = torch if is_tensor else np
+def rollout(x0: float, y0: float, yaw0: float, v: torch.Tensor, omega: torch.Tensor, dt: float) -> Trajectories:
+    """Integrate controls ``v``, ``omega`` of shape (K, T) from the state (x0, y0, yaw0)."""
     turn = omega * dt
-    yaw = xp.cumsum(turn, 1)
+    yaw = torch.cumsum(turn, 1)
     yaw += yaw0
     half_turn = 0.5 * turn
     mid_heading = yaw - half_turn
     step_length = v * dt
-    if is_tensor:  # j0(x) = sin(x)/x, 1 at 0: the same as torch's sinc(x/pi) at half its cost
-        chord = torch.special.spherical_bessel_j0(half_turn)
-        chord *= step_length
-        step = torch.polar(chord, mid_heading)
-    else:
-        chord = np.sinc(half_turn / math.pi) * step_length
-        step = chord * np.exp(1j * mid_heading)
+    chord = torch.special.spherical_bessel_j0(half_turn)  # sin(x)/x, 1 at 0: torch's sinc(x/pi) at half the cost
+    chord *= step_length
+    step = torch.polar(chord, mid_heading)
     dx, dy = step.real, step.imag
-    x = xp.cumsum(dx, 1)  # contiguous again, unlike the interleaved real and imaginary parts
+    x = torch.cumsum(dx, 1)  # contiguous again, unlike the interleaved real and imaginary parts
     x += x0
-    y = xp.cumsum(dy, 1)
+    y = torch.cumsum(dy, 1)
     y += y0
-    return Trajectories(x=x, y=y, yaw=yaw, step_length=abs(step_length), dx=dx, dy=dy)
+    return Trajectories(x=x, y=y, yaw=yaw, step_length=step_length.abs(), dx=dx, dy=dy)
 
 
-def _numpy(values: Array) -> np.ndarray:
-    return values.numpy() if isinstance(values, torch.Tensor) else values
+def plan_states(x: float, y: float, yaw: float, v: list[float], omega: list[float], dt: float) -> np.ndarray:
+    """(T+1, 3) states of one control sequence from (x, y, yaw): the arc of :func:`rollout`, step by step."""
+    states = [(x, y, yaw)]
+    for v_k, omega_k in zip(v, omega, strict=True):
+        half_turn = 0.5 * omega_k * dt
+        chord = v_k * dt * (math.sin(half_turn) / half_turn if half_turn else 1.0)
+        heading = yaw + half_turn
+        x += chord * math.cos(heading)
+        y += chord * math.sin(heading)
+        yaw += 2.0 * half_turn
+        states.append((x, y, yaw))
+    return np.array(states, dtype=np.float32)

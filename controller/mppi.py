@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from controller.config import Limits, MPPIConfig
-from controller.dynamics import Trajectories, rollout
+from controller.dynamics import Trajectories, plan_states, rollout
 
 # cost(controls (K, T, 2) as (v, omega), trajectories) -> (total cost (K,), term names, per-term costs (P, K))
 CostFunction = Callable[[torch.Tensor, Trajectories], tuple[torch.Tensor, tuple[str, ...], torch.Tensor]]
@@ -98,20 +98,17 @@ class MPPI:
         weights = torch.softmax(total * (-1.0 / cfg.temperature), dim=0)  # softmax shifts by the max itself
         # update
         self.mean = (weights @ controls.view(cfg.samples, -1)).view(cfg.horizon, 2)
-        mean = self.mean.numpy()
-        plan = rollout(x, y, yaw, mean[None, :, 0], mean[None, :, 1], cfg.dt)
+        plan_v, plan_omega = self.mean.T.tolist()
         top_costs, top_index = torch.topk(total, cfg.top_n, largest=False)  # ascending
         top_costs = top_costs.numpy()
         lowest = float(top_costs[0]) if cfg.top_n else float(total.min())
         averaged = (parts @ weights).tolist() if names else []
-        v0, omega0 = float(mean[0, 0]), float(mean[0, 1])
-        start = (x, y, yaw)
         return MPPIResult(
-            v=min(max(v0, limits.v_min), limits.v_max),
-            omega=min(max(omega0, -limits.omega_max), limits.omega_max),
+            v=min(max(plan_v[0], limits.v_min), limits.v_max),
+            omega=min(max(plan_omega[0], -limits.omega_max), limits.omega_max),
             plan_controls=self.mean,
-            plan_states=plan.states(start)[0],
-            top_states=trajectories.states(start, top_index.numpy()),
+            plan_states=plan_states(x, y, yaw, plan_v, plan_omega, cfg.dt),
+            top_states=trajectories.states((x, y, yaw), top_index.numpy()),
             top_costs=top_costs,
             breakdown=dict(zip(names, averaged, strict=True)),
             min_cost=lowest,

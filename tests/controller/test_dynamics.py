@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from controller.dynamics import rollout
+from controller.dynamics import plan_states, rollout
 
 
 def test_straight_line_matches_v_times_t():
@@ -48,13 +48,12 @@ def test_batched_shapes_and_independent_samples():
     assert states[:, 0].tolist() == [[0.0, 0.0, pytest.approx(0.3)]] * k
 
 
-def test_numpy_controls_roll_out_like_tensors():
+def test_one_plan_rolls_out_like_the_batch():
     v = torch.rand(3, 8) * 0.33
     omega = (torch.rand(3, 8) - 0.5) * 3
-    tensors = rollout(0.2, -1.0, 0.7, v, omega, 0.3)
-    arrays = rollout(0.2, -1.0, 0.7, v.numpy(), omega.numpy(), 0.3)
-    for name in ("x", "y", "yaw", "step_length", "dx", "dy"):
-        expected, got = getattr(tensors, name).numpy(), getattr(arrays, name)
-        assert got.dtype == np.float32, name
-        assert np.allclose(got, expected, atol=1e-6), name
-    assert np.allclose(arrays.states((0.2, -1.0, 0.7)), tensors.states((0.2, -1.0, 0.7)), atol=1e-6)
+    omega[1, 2:5] = 0.0  # straight steps take the chord's limit
+    batch = rollout(0.2, -1.0, 0.7, v, omega, 0.3).states((0.2, -1.0, 0.7))
+    for k in range(3):
+        plan = plan_states(0.2, -1.0, 0.7, v[k].tolist(), omega[k].tolist(), 0.3)
+        assert plan.dtype == np.float32 and plan.shape == (9, 3)
+        assert np.allclose(plan, batch[k], atol=1e-5), k
