@@ -13,6 +13,8 @@ import math
 
 import torch
 
+from controller.constants import constant
+
 
 def intent_costs(
     start: torch.Tensor, current: torch.Tensor, intents: torch.Tensor, path_length: torch.Tensor | float = 0.0
@@ -99,4 +101,4 @@ def probability_of(costs: torch.Tensor, index: int, inattention: float) -> torch
     """
     if not 0 <= index < costs.shape[0]:
         raise ValueError(f"index must be in [0, {costs.shape[0] - 1}], got {index!r}")
-    return (costs[index] - costs).mul_(_scale(inattention) / math.log(2.0)).exp2_().sum(dim=0).reciprocal_()
+    return (costs[index] - costs).mul_(constant(_scale(inattention) / math.log(2.0))).exp2_().sum(dim=0).reciprocal_()

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from controller.constants import constant
+
 
 @dataclass(frozen=True)
 class Trajectories:
@@ -52,12 +54,12 @@ class Trajectories:
 
 def rollout(x0: float, y0: float, yaw0: float, v: torch.Tensor, omega: torch.Tensor, dt: float) -> Trajectories:
     """Integrate controls ``v``, ``omega`` of shape (K, T) from the state (x0, y0, yaw0)."""
-    turn = omega * dt
+    turn = omega * constant(dt)
     yaw = torch.cumsum(turn, 1)
     yaw += yaw0
-    half_turn = 0.5 * turn
+    half_turn = turn * constant(0.5)
     mid_heading = yaw - half_turn
-    step_length = v * dt
+    step_length = v * constant(dt)
     chord = torch.special.spherical_bessel_j0(half_turn)  # sin(x)/x, 1 at 0: torch's sinc(x/pi) at half the cost
     chord *= step_length
     step = torch.polar(chord, mid_heading)

@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from controller.config import Limits, MPPIConfig
+from controller.constants import constant
 from controller.dynamics import Trajectories, plan_states, rollout
 
 # cost(controls (K, T, 2) as (v, omega), trajectories) -> (total cost (K,), term names, per-term costs (P, K))
@@ -95,7 +96,7 @@ class MPPI:
         trajectories = rollout(x, y, yaw, v, omega, cfg.dt)
         # score
         total, names, parts = cost(controls, trajectories)
-        weights = torch.softmax(total * (-1.0 / cfg.temperature), dim=0)  # softmax shifts by the max itself
+        weights = torch.softmax(total * constant(-1.0 / cfg.temperature), dim=0)  # softmax shifts by the max itself
         # update
         self.mean = (weights @ controls.view(cfg.samples, -1)).view(cfg.horizon, 2)
         plan_v, plan_omega = self.mean.T.tolist()

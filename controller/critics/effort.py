@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import torch
 
+from controller.constants import constant
 from controller.critics.base import Critic, CriticData
 
 
@@ -17,4 +18,4 @@ class EffortCritic(Critic):
     weight: float = 1.0
 
     def score(self, data: CriticData) -> torch.Tensor:
-        return data.omega.square().sum(dim=1).mul_(self.weight)
+        return data.omega.square().sum(dim=1).mul_(constant(self.weight))

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import torch
 
+from controller.constants import constant
 from controller.critics.base import Critic, CriticData
 
 
@@ -27,6 +28,6 @@ class HumanCritic(Critic):
         if data.n_humans == 0:
             return data.zeros()
         distance = torch.hypot(*data.human_gap)
-        contact = data.hallway.combined_radius + self.safety_margin
-        per_step = torch.rsub(distance, self.comfort_radius).clamp_(min=0.0).square_().mul_(self.weight)
+        contact = constant(data.hallway.combined_radius + self.safety_margin)
+        per_step = (constant(self.comfort_radius) - distance).relu_().square_().mul_(constant(self.weight))
         return per_step.add_(distance < contact, alpha=self.collision_cost).sum(dim=(1, 2))

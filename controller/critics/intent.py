@@ -8,6 +8,7 @@ import numpy as np
 import torch
 
 from controller.belief import probability_of
+from controller.constants import constant
 from controller.critics.base import Critic, CriticData
 
 
@@ -41,5 +42,5 @@ class IntentCritic(Critic):
         costs.sub_(torch.from_numpy(from_start))
         probability = probability_of(costs, data.g_star, data.inattention)
         path_length = torch.cumsum(traj.step_length, dim=1)
-        per_step = path_length.mul_(self.regularization).sub_(probability, alpha=self.reward)
-        return (per_step @ data.step_weights).mul_(self.multiplier * self.weight)
+        per_step = path_length.mul_(constant(self.regularization)).sub_(probability.mul_(constant(self.reward)))
+        return (per_step @ data.step_weights).mul_(constant(self.multiplier * self.weight))

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import torch
 
+from controller.constants import constant
 from controller.critics.base import Critic, CriticData
 
 
@@ -43,7 +44,7 @@ class SocialMomentumCritic(Critic):
         step_x = torch.sub(traj.dx.unsqueeze(1), data.human_vx[:, None], alpha=dt)
         step_y = torch.sub(traj.dy.unsqueeze(1), data.human_vy[:, None], alpha=dt)
         momentum_dt = pair_momentum(*data.human_gap, step_x, step_y)
-        agree = (momentum_dt * data.side[:, None]) >= 0.0
-        reward = momentum_dt.abs_().mul_(-self.reward / dt)
-        per_human = torch.where(agree, reward, self.flip_penalty).sum(dim=2)
+        agree = (momentum_dt * data.side[:, None]) >= constant(0.0)
+        reward = momentum_dt.abs_().mul_(constant(-self.reward / dt))
+        per_human = torch.where(agree, reward, constant(self.flip_penalty)).sum(dim=2)
         return per_human @ (data.side_weight * self.weight)

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import torch
 
+from controller.constants import constant
 from controller.critics.base import Critic, CriticData
 
 
@@ -25,9 +26,9 @@ class WallCritic(Critic):
     def score(self, data: CriticData) -> torch.Tensor:
         hall = data.hallway
         # How far each step reaches into the soft zone, margin - clearance: beyond the margin it touches.
-        soft_x = hall.half_width - hall.robot_radius - self.margin
-        soft_y = hall.half_length - hall.robot_radius - self.margin
+        soft_x = constant(hall.half_width - hall.robot_radius - self.margin)
+        soft_y = constant(hall.half_length - hall.robot_radius - self.margin)
         excess = torch.maximum(data.traj.x.abs().sub_(soft_x), data.traj.y.abs().sub_(soft_y))
-        touching = excess > self.margin
-        per_step = excess.clamp_(min=0.0).square_().mul_(self.weight)
+        touching = excess > constant(self.margin)
+        per_step = excess.relu_().square_().mul_(constant(self.weight))
         return per_step.add_(touching, alpha=self.collision_cost).sum(dim=1)
