@@ -61,11 +61,12 @@ class Controller:
         # the legibility term (it is off when no human is ahead).
         on = [c for c in self.functional if c.enabled]
         a_f, a_l = config.legibility.a_functional, config.legibility.a_legibility
-        self._functional_terms = (on, torch.full((len(on),), a_f))
+        self._functional_terms = (on, tuple(c.name for c in on), torch.full((len(on),), a_f))
         self._legible_terms = None
         if self.legible is not None and self.legible.enabled:
-            self._legible_terms = ([*on, self.legible], torch.tensor([a_f] * len(on) + [a_l]))
-        self._step_times = np.arange(1, config.mppi.horizon + 1) * config.mppi.dt
+            both = [*on, self.legible]
+            self._legible_terms = (both, tuple(c.name for c in both), torch.tensor([a_f] * len(on) + [a_l]))
+        self._step_times = [k * config.mppi.dt for k in range(1, config.mppi.horizon + 1)]
         self._last_solve_t: float | None = None
         self._last = Command.zero()
         self._human_starts: dict[str, tuple[float, float]] = {}
@@ -184,8 +185,7 @@ class Controller:
         side, side_weight = _float_tensor(choice.side), _float_tensor(choice.side_weight)
         # Legibility speaks to the person this traversal meets; once they are behind the robot it is off.
         addressed = scene.encounter is not None and self._legible_terms is not None
-        critics, coefficients = self._legible_terms if addressed else self._functional_terms
-        names = tuple(c.name for c in critics)
+        critics, names, coefficients = self._legible_terms if addressed else self._functional_terms
         goal = self.mission.destination
 
         def cost(controls: torch.Tensor, traj: Trajectories):
@@ -210,11 +210,12 @@ class Controller:
         human = scene.encounter
         if human is None:
             return None
-        steps = self._step_times
-        gap_x = plan[1:, 0] - (human.x + human.vx * steps)
-        gap_y = plan[1:, 1] - (human.y + human.vy * steps)
-        closest = int(np.argmin(gap_x * gap_x + gap_y * gap_y))
-        lateral = float(gap_x[closest]) * scene.dest_end
+        # T points: plain floats cost less than array operations
+        closest, lateral = math.inf, 0.0
+        for t, (x, y, _) in zip(self._step_times, plan[1:].tolist(), strict=True):
+            gap_x, gap_y = x - (human.x + human.vx * t), y - (human.y + human.vy * t)
+            if gap_x * gap_x + gap_y * gap_y < closest:
+                closest, lateral = gap_x * gap_x + gap_y * gap_y, gap_x * scene.dest_end
         if abs(lateral) < 1e-3:
             return None
         return "right" if lateral > 0 else "left"

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import torch
 
-from controller.constants import constant
 from controller.critics.base import Critic, CriticData
 
 
@@ -18,4 +18,10 @@ class EffortCritic(Critic):
     weight: float = 1.0
 
     def score(self, data: CriticData) -> torch.Tensor:
-        return data.omega.square().sum(dim=1).mul_(constant(self.weight))
+        return data.omega.square() @ _step_weights(data.omega.shape[1], self.weight)
+
+
+@lru_cache(maxsize=16)
+def _step_weights(horizon: int, weight: float) -> torch.Tensor:
+    """(T,) copies of ``weight``: the weighted sum over steps as one product, cheaper than sum and scale."""
+    return torch.full((horizon,), weight)
