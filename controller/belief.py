@@ -97,8 +97,12 @@ def probability_of(costs: torch.Tensor, index: int, inattention: float) -> torch
     the legibility critic evaluates over (G, K, T) rollouts: reducing over a short leading axis is an
     elementwise pass, where a softmax over a short last axis is many times slower. The powers are taken
     base 2 (exp(a) = 2^(a / ln 2)): torch hands exp of a few thousand values to its thread pool, which costs
-    more than it saves at this size, and exp2 stays on the calling thread.
+    more than it saves at this size, and exp2 stays on the calling thread. With two intents (every strategy
+    of the paper) the sum has one other term and P is the logistic sigmoid of the cost difference, one
+    operation fewer than three.
     """
     if not 0 <= index < costs.shape[0]:
         raise ValueError(f"index must be in [0, {costs.shape[0] - 1}], got {index!r}")
+    if costs.shape[0] == 2:
+        return (costs[1 - index] - costs[index]).mul_(constant(_scale(inattention))).sigmoid_()
     return (costs[index] - costs).mul_(constant(_scale(inattention) / math.log(2.0))).exp2_().sum(dim=0).reciprocal_()

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import torch
 
 from controller.belief import probability_of
-from controller.constants import constant
 from controller.critics.base import Critic, CriticData
 
 
@@ -41,6 +41,19 @@ class IntentCritic(Critic):
         costs = torch.hypot(traj.x - torch.from_numpy(gx), traj.y - torch.from_numpy(gy))
         costs.sub_(torch.from_numpy(from_start))
         probability = probability_of(costs, data.g_star, data.inattention)
-        path_length = torch.cumsum(traj.step_length, dim=1)
-        per_step = path_length.mul_(constant(self.regularization)).sub_(probability.mul_(constant(self.reward)))
-        return (per_step @ data.step_weights).mul_(constant(self.multiplier * self.weight))
+        on_length, on_belief = _step_weights(tuple(data.step_weights.tolist()), *self._scales)
+        return torch.addmv(traj.step_length @ on_length, probability, on_belief)
+
+    @property
+    def _scales(self) -> tuple[float, float]:
+        scale = self.multiplier * self.weight
+        return scale * self.regularization, -scale * self.reward
+
+
+@lru_cache(maxsize=16)
+def _step_weights(weights: tuple[float, ...], on_length: float, on_belief: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """J_L as two products with per-step vectors: l_k is a running sum of step lengths s_j, so
+    sum_k w_k l_k = sum_j s_j W_j with W_j = sum_{k >= j} w_k, and the belief term is weighted by w_k."""
+    w = torch.tensor(weights)
+    tail = w.flip(0).cumsum(0).flip(0)
+    return tail * on_length, w * on_belief

@@ -46,14 +46,18 @@ def test_steering_left_raises_p_left_along_a_rollout():
     assert p_left[-1] > 0.5
 
 
-def test_intent_first_form_matches_softmax():
-    costs = torch.randn(3, 50, 10)
+@pytest.mark.parametrize("intents", [2, 3])
+def test_intent_first_form_matches_softmax(intents):
+    costs = torch.randn(intents, 50, 10)
+    costs[:, 0, 0] = 0.5  # a tie: the mass is shared at every lambda
     for lam in (0.1, 1.0, 7.0, math.inf, 1e-30):
         reference = belief_from_costs(costs.permute(1, 2, 0), lam)
-        for g in range(3):
-            assert torch.allclose(probability_of(costs, g, lam), reference[..., g], atol=1e-6)
+        for g in range(intents):
+            got = probability_of(costs, g, lam)
+            assert torch.allclose(got, reference[..., g], atol=1e-6)
+            assert got[0, 0] == pytest.approx(1.0 / intents)
     with pytest.raises(ValueError, match="index"):
-        probability_of(costs, 3, 1.0)
+        probability_of(costs, intents, 1.0)
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), "1"])
