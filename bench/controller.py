@@ -8,8 +8,9 @@ Each step sees a head-on scene (robot leaving its goal, a person walking toward 
 every tick, as in a trial. ``ours`` times ``Controller.step`` end to end (strategy, solve, debug record).
 ``pytorch-mppi`` runs the library's ``MPPI.command`` with the same unicycle step, the same critic objects
 evaluated one horizon step at a time (its Python loop over the horizon), the same noise and temperature,
-and the strategy's intent choice computed once per tick outside the timed region. The two are timed in
-alternating chunks, so a host whose speed drifts during the run shifts both alike.
+and the strategy's intent choice computed once per tick outside the timed region. Within a setting,
+every row (strategy x thread count) and both implementations take turns in short chunks, so a host whose
+speed drifts during the run shifts every row alike instead of whichever row ran at the time.
 ``pool_cpu_ms_per_step`` is the CPU time torch's thread pool spent per step of ours (0 when every
 operation stayed on the calling thread). ``machine.block`` is the tail of a fixed 0.5 ms of plain Python
 timed the same way: the p99 over median that this machine adds to identical work.
@@ -37,7 +38,7 @@ from controller.critics import CriticData, build_critic  # noqa: E402
 from controller.dynamics import Trajectories  # noqa: E402
 from controller.prediction import predict_constant_velocity  # noqa: E402
 
-CHUNKS = 10
+CHUNKS = 20
 SETTINGS = {"paper": {"samples": 250, "horizon": 10, "dt": 0.3}, "nav2": {"samples": 2000, "horizon": 56, "dt": 0.05}}
 
 
@@ -198,32 +199,42 @@ def main() -> None:
     parser.add_argument("--strategies", nargs="*", default=list(STRATEGIES))
     args = parser.parse_args()
     steps = {"paper": 300 if args.quick else 2000, "nav2": 40 if args.quick else 300}
-    base_steps = {"paper": 100 if args.quick else 500, "nav2": 10 if args.quick else 40}
+    base_steps = {"paper": 100 if args.quick else 500, "nav2": 20 if args.quick else 40}
     results, ratios = [], []
-    for threads in (1, 2):
-        torch.set_num_threads(threads)
-        for name, setting in SETTINGS.items():
-            for strategy in args.strategies:
-                row = {"samples": setting["samples"], "horizon": setting["horizon"], "threads": threads}
-                run_ours, run_theirs = ours_timer(strategy, setting), baseline_timer(strategy, setting)
-                # The thread pool's CPU over steps of ours alone, once threads woken by earlier work sleep again.
-                time.sleep(0.5)
-                before = pool_cpu_s()
-                pool_steps = len(run_ours(steps[name] // CHUNKS))
-                pool = pool_cpu_s() - before
-                # Alternate in chunks so that a host that speeds up or slows down affects both alike.
-                ours, theirs = [], []
-                for _ in range(CHUNKS):
-                    ours += run_ours(steps[name] // CHUNKS)
-                    theirs += run_theirs(base_steps[name] // CHUNKS)
-                for impl, times in (("ours", ours), ("pytorch-mppi", theirs)):
-                    results.append({"impl": impl, "strategy": strategy, **row,
-                                    "median_ms": round(statistics.median(times), 4),
-                                    "p99_ms": round(percentile(times, 0.99), 4)})
-                results[-2]["pool_cpu_ms_per_step"] = round(pool * 1e3 / pool_steps, 4)
-                ratios.append({"strategy": strategy, **row,
-                               "median_speedup": round(statistics.median(theirs) / statistics.median(ours), 2)})
-                print(json.dumps(results[-2]), json.dumps(results[-1]), file=sys.stderr)
+    for name, setting in SETTINGS.items():
+        rows = [(threads, strategy) for threads in (1, 2) for strategy in args.strategies]
+        timers = {}
+        for threads, strategy in rows:
+            torch.set_num_threads(threads)
+            timers[threads, strategy] = ours_timer(strategy, setting), baseline_timer(strategy, setting)
+        # The thread pool's CPU over steps of ours alone, once threads woken by earlier work sleep again.
+        pool = {}
+        for threads, strategy in rows:
+            torch.set_num_threads(threads)
+            time.sleep(0.5)
+            before = pool_cpu_s()
+            timers[threads, strategy][0](steps[name] // CHUNKS)
+            pool[threads, strategy] = pool_cpu_s() - before
+        # Every row runs a chunk in turn, ours then pytorch-mppi, so a host that speeds up or slows down
+        # during the run affects every row and both implementations alike.
+        times = {row: ([], []) for row in rows}
+        for _ in range(CHUNKS):
+            for threads, strategy in rows:
+                torch.set_num_threads(threads)
+                run_ours, run_theirs = timers[threads, strategy]
+                times[threads, strategy][0].extend(run_ours(steps[name] // CHUNKS))
+                times[threads, strategy][1].extend(run_theirs(base_steps[name] // CHUNKS))
+        for threads, strategy in rows:
+            row = {"samples": setting["samples"], "horizon": setting["horizon"], "threads": threads}
+            ours, theirs = times[threads, strategy]
+            for impl, values in (("ours", ours), ("pytorch-mppi", theirs)):
+                results.append({"impl": impl, "strategy": strategy, **row,
+                                "median_ms": round(statistics.median(values), 4),
+                                "p99_ms": round(percentile(values, 0.99), 4)})
+            results[-2]["pool_cpu_ms_per_step"] = round(pool[threads, strategy] * 1e3 / (steps[name] // CHUNKS), 4)
+            ratios.append({"strategy": strategy, **row,
+                           "median_speedup": round(statistics.median(theirs) / statistics.median(ours), 2)})
+            print(json.dumps(results[-2]), json.dumps(results[-1]), file=sys.stderr)
     print(json.dumps({"results": results, "ratio": ratios, "machine": {**machine(10.0), "block": block(0.5)}}))
 
 
