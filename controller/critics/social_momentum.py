@@ -15,9 +15,13 @@ def pair_momentum(dx, dy, dvx, dvy):
 
     With r_ac = -r_bc = (p_a - p_b)/2 this is 0.5 * (dp x dv) for dp = p_a - p_b and dv = v_a - v_b.
     L > 0 means both agents pass each other on their own right (counter-clockwise rotation of the pair).
-    Works on floats, numpy arrays and tensors alike.
     """
-    return 0.5 * (dx * dvy - dy * dvx)
+    return 0.5 * pair_cross(dx, dy, dvx, dvy)
+
+
+def pair_cross(dx, dy, dvx, dvy):
+    """dp x dv = 2 L: the momentum without its constant factor, for floats, numpy arrays and tensors alike."""
+    return dx * dvy - dy * dvx
 
 
 @dataclass(frozen=True)
@@ -40,11 +44,11 @@ class SocialMomentumCritic(Critic):
         if data.n_humans == 0 or data.side is None or data.side_weight is None:
             return data.zeros()
         traj, dt = data.traj, data.dt
-        # Relative motion over one step (displacements, not velocities): L * dt, with the same sign as L.
+        # Relative motion over one step (displacements, not velocities): crossed with the gap it is 2 L dt.
         step_x = torch.sub(traj.dx.unsqueeze(1), data.human_vx[:, None], alpha=dt)
         step_y = torch.sub(traj.dy.unsqueeze(1), data.human_vy[:, None], alpha=dt)
-        momentum_dt = pair_momentum(*data.human_gap, step_x, step_y)
-        agree = (momentum_dt * data.side[:, None]) >= constant(0.0)
-        reward = momentum_dt.abs_().mul_(constant(-self.reward / dt))
+        twice_momentum_dt = pair_cross(*data.human_gap, step_x, step_y)
+        agree = (twice_momentum_dt * data.side[:, None]) >= constant(0.0)
+        reward = twice_momentum_dt.abs_().mul_(constant(-0.5 * self.reward / dt))
         per_human = torch.where(agree, reward, constant(self.flip_penalty)).sum(dim=2)
-        return per_human @ (data.side_weight * self.weight)
+        return per_human @ data.side_weight.mul(constant(self.weight))
