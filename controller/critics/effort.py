@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import torch
 
+from controller.constants import filled
 from controller.critics.base import Critic, CriticData
 
 
@@ -18,10 +18,5 @@ class EffortCritic(Critic):
     weight: float = 1.0
 
     def score(self, data: CriticData) -> torch.Tensor:
-        return data.omega.square() @ _step_weights(data.omega.shape[1], self.weight)
+        return data.omega.square() @ filled(data.omega.shape[1], self.weight)
 
-
-@lru_cache(maxsize=16)
-def _step_weights(horizon: int, weight: float) -> torch.Tensor:
-    """(T,) copies of ``weight``: the weighted sum over steps as one product, cheaper than sum and scale."""
-    return torch.full((horizon,), weight)

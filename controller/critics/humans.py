@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import torch
 
-from controller.constants import constant
+from controller.constants import constant, filled
 from controller.critics.base import Critic, CriticData
 
 
@@ -29,5 +29,7 @@ class HumanCritic(Critic):
             return data.zeros()
         distance = torch.hypot(*data.human_gap)
         contact = constant(data.hallway.combined_radius + self.safety_margin)
-        per_step = (constant(self.comfort_radius) - distance).relu_().square_().mul_(constant(self.weight))
-        return per_step.add_(distance < contact, alpha=self.collision_cost).sum(dim=(1, 2))
+        touching = torch.lt(distance, contact, out=torch.empty_like(distance))  # 0 or 1 as floats
+        k, steps = distance.shape[0], distance.shape[1] * distance.shape[2]  # every human and step of a sample
+        soft = (constant(self.comfort_radius) - distance).relu_().square_().view(k, steps) @ filled(steps, self.weight)
+        return torch.addmv(soft, touching.view(k, steps), filled(steps, self.collision_cost))

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import torch
 
-from controller.constants import constant
+from controller.constants import constant, filled
 from controller.critics.base import Critic, CriticData
 
 
@@ -29,6 +29,7 @@ class WallCritic(Critic):
         soft_x = constant(hall.half_width - hall.robot_radius - self.margin)
         soft_y = constant(hall.half_length - hall.robot_radius - self.margin)
         excess = torch.maximum(data.traj.x.abs().sub_(soft_x), data.traj.y.abs().sub_(soft_y))
-        touching = excess > constant(self.margin)
-        per_step = excess.relu_().square_().mul_(constant(self.weight))
-        return per_step.add_(touching, alpha=self.collision_cost).sum(dim=1)
+        touching = torch.gt(excess, constant(self.margin), out=torch.empty_like(excess))  # 0 or 1 as floats
+        steps = excess.shape[1]
+        soft = excess.relu_().square_() @ filled(steps, self.weight)
+        return torch.addmv(soft, touching, filled(steps, self.collision_cost))
