@@ -54,9 +54,11 @@ class MPPI:
     def __init__(self, config: MPPIConfig, limits: Limits) -> None:
         self.config = config
         self.limits = limits
-        self._low = torch.tensor([limits.v_min, -limits.omega_max])
-        self._high = torch.tensor([limits.v_max, limits.omega_max])
-        self._sigma = torch.tensor([config.noise_v, config.noise_omega])
+        # Per (step, channel) of a flattened (K, 2T) sample: broadcasting over a last axis of 2 runs as a
+        # scalar loop, over a last axis of 2T it runs vectorized.
+        self._low = torch.tensor([limits.v_min, -limits.omega_max]).repeat(config.horizon)
+        self._high = torch.tensor([limits.v_max, limits.omega_max]).repeat(config.horizon)
+        self._sigma = torch.tensor([config.noise_v, config.noise_omega]).repeat(config.horizon)
         self._generator = torch.Generator().manual_seed(config.seed)
         self.mean = torch.zeros(config.horizon, 2)
 
@@ -85,14 +87,12 @@ class MPPI:
         """Sample, score and update from the state (x, y, yaw); returns the control to apply now."""
         cfg = self.config
         # sample
-        noise = torch.randn(cfg.samples, cfg.horizon, 2, generator=self._generator).mul_(self._sigma)
-        controls = noise.add_(self.mean)
+        mean = self.mean.reshape(-1)
+        flat = torch.randn(cfg.samples, cfg.horizon * 2, generator=self._generator).mul_(self._sigma).add_(mean)
         if cfg.nominal_sample:
-            controls[0] = self.mean
-        limits = self.limits
+            flat[0] = mean
+        controls = flat.clamp_(self._low, self._high).view(cfg.samples, cfg.horizon, 2)
         v, omega = controls.unbind(-1)
-        v.clamp_(limits.v_min, limits.v_max)
-        omega.clamp_(-limits.omega_max, limits.omega_max)
         trajectories = rollout(x, y, yaw, v, omega, cfg.dt)
         # score
         total, names, parts = cost(controls, trajectories)
@@ -104,6 +104,7 @@ class MPPI:
         top_costs = top_costs.numpy()
         lowest = float(top_costs[0]) if cfg.top_n else float(total.min())
         averaged = (parts @ weights).tolist() if names else []
+        limits = self.limits
         return MPPIResult(
             v=min(max(plan_v[0], limits.v_min), limits.v_max),
             omega=min(max(plan_omega[0], -limits.omega_max), limits.omega_max),
