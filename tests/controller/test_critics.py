@@ -50,6 +50,16 @@ def test_humans_soft_inside_comfort_hard_below_combined_radius():
     assert build_critic("humans").score(data_for([0.0])).tolist() == [0.0]  # nobody there
 
 
+def test_humans_cost_adds_up_over_several_humans():
+    near, far = (-0.2, 2.0, 0.0, -1.1), (0.9, -0.9, 0.0, 0.0)
+    critic = build_critic("humans")
+    paths = [-0.2, 0.4, 0.95]
+    each = [critic.score(data_for(paths, humans=[h])) for h in (near, far)]
+    both = critic.score(data_for(paths, humans=[near, far]))
+    assert torch.allclose(both, each[0] + each[1])
+    assert (each[1] > 0).any() and (each[1] != each[0]).any()  # the second person costs on their own
+
+
 def test_effort_and_smoothness():
     data = data_for([0.0, 0.0])
     data.controls[1, :, 1] = torch.tensor([0.5, -0.5] * 5)
