@@ -7,6 +7,7 @@ from functools import lru_cache
 
 import torch
 
+from controller.constants import constant
 from controller.critics.base import Critic, CriticData
 
 
@@ -19,8 +20,8 @@ class GoalCritic(Critic):
     terminal_weight: float = 30.0
 
     def score(self, data: CriticData) -> torch.Tensor:
-        gx, gy = data.goal
-        distance = torch.hypot(data.traj.x - gx, data.traj.y - gy)
+        gx, gy = data.goal  # a few goals per trial, so their 0-dim tensors are made once
+        distance = torch.hypot(data.traj.x - constant(gx), data.traj.y - constant(gy))
         return distance @ _step_weights(distance.shape[1], self.weight, self.terminal_weight)
 
 
