@@ -19,4 +19,3 @@ class EffortCritic(Critic):
 
     def score(self, data: CriticData) -> torch.Tensor:
         return data.omega.square() @ filled(data.omega.shape[1], self.weight)
-
