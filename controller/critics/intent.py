@@ -41,7 +41,7 @@ class IntentCritic(Critic):
         costs = torch.hypot(traj.x - torch.from_numpy(gx), traj.y - torch.from_numpy(gy))
         costs.sub_(torch.from_numpy(from_start))
         probability = probability_of(costs, data.g_star, data.inattention)
-        on_length, on_belief = _step_weights(tuple(data.step_weights.tolist()), *self._scales)
+        on_length, on_belief = _term_vectors(tuple(data.step_weights.tolist()), *self._scales)
         return torch.addmv(traj.step_length @ on_length, probability, on_belief)
 
     @property
@@ -51,7 +51,7 @@ class IntentCritic(Critic):
 
 
 @lru_cache(maxsize=16)
-def _step_weights(weights: tuple[float, ...], on_length: float, on_belief: float) -> tuple[torch.Tensor, torch.Tensor]:
+def _term_vectors(weights: tuple[float, ...], on_length: float, on_belief: float) -> tuple[torch.Tensor, torch.Tensor]:
     """J_L as two products with per-step vectors: l_k is a running sum of step lengths s_j, so
     sum_k w_k l_k = sum_j s_j W_j with W_j = sum_{k >= j} w_k, and the belief term is weighted by w_k."""
     w = torch.tensor(weights)

@@ -25,11 +25,11 @@ class SmoothnessCritic(Critic):
         previous = torch.from_numpy(np.array([data.prev_v, data.prev_omega], dtype=np.float32))
         previous = previous.expand(u.shape[0], 1, 2)
         changes = torch.diff(u, dim=1, prepend=previous).square_()
-        weights = _step_weights(u.shape[1], self.v_weight * self.weight, self.omega_weight * self.weight)
+        weights = _change_weights(u.shape[1], self.v_weight * self.weight, self.omega_weight * self.weight)
         return changes.view(u.shape[0], -1) @ weights
 
 
 @lru_cache(maxsize=16)
-def _step_weights(horizon: int, v_weight: float, omega_weight: float) -> torch.Tensor:
+def _change_weights(horizon: int, v_weight: float, omega_weight: float) -> torch.Tensor:
     """(2T,) weights of the (v, omega) changes of every step, flattened: the weighted sum is one product."""
     return torch.tensor([v_weight, omega_weight]).repeat(horizon)
