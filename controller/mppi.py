@@ -98,7 +98,7 @@ class MPPI:
         total, names, parts = cost(controls, trajectories)
         weights = torch.softmax(total * constant(-1.0 / cfg.temperature), dim=0)  # softmax shifts by the max itself
         # update
-        self.mean = (weights @ controls.view(cfg.samples, -1)).view(cfg.horizon, 2)
+        self.mean = (weights @ flat).view(cfg.horizon, 2)
         plan_v, plan_omega = self.mean.T.tolist()
         top_costs, top_index = torch.topk(total, cfg.top_n, largest=False)  # ascending
         top_costs = top_costs.numpy()
