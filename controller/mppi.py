@@ -88,7 +88,7 @@ class MPPI:
         cfg = self.config
         # sample
         mean = self.mean.reshape(-1)
-        flat = torch.randn(cfg.samples, cfg.horizon * 2, generator=self._generator).mul_(self._sigma).add_(mean)
+        flat = torch.addcmul(mean, torch.randn(cfg.samples, cfg.horizon * 2, generator=self._generator), self._sigma)
         if cfg.nominal_sample:
             flat[0] = mean
         controls = flat.clamp_(self._low, self._high).view(cfg.samples, cfg.horizon, 2)
@@ -98,8 +98,10 @@ class MPPI:
         total, names, parts = cost(controls, trajectories)
         weights = torch.softmax(total * constant(-1.0 / cfg.temperature), dim=0)  # softmax shifts by the max itself
         # update
-        self.mean = (weights @ flat).view(cfg.horizon, 2)
-        plan_v, plan_omega = self.mean.T.tolist()
+        updated = weights @ flat  # (2T,) as v0, omega0, v1, omega1, ...
+        self.mean = updated.view(cfg.horizon, 2)
+        values = updated.tolist()
+        plan_v, plan_omega = values[0::2], values[1::2]
         top_costs, top_index = torch.topk(total, cfg.top_n, largest=False)  # ascending
         top_costs = top_costs.numpy()
         lowest = float(top_costs[0]) if cfg.top_n else float(total.min())
