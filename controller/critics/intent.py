@@ -34,12 +34,10 @@ class IntentCritic(Critic):
     def score(self, data: CriticData) -> torch.Tensor:
         if data.intents is None or data.g_star is None:
             return data.zeros()
-        # per-intent constants as (G, 1, 1) against (K, T) rollouts; a few numbers, so numpy
-        gx, gy = data.intents.numpy().T[:, :, None, None]
-        from_start = np.hypot(gx - data.intent_start[0], gy - data.intent_start[1])
+        gx, gy, from_start = _intent_tensors(tuple(map(tuple, data.intents.tolist())), tuple(data.intent_start))
         traj = data.traj
-        costs = torch.hypot(traj.x - torch.from_numpy(gx), traj.y - torch.from_numpy(gy))
-        costs.sub_(torch.from_numpy(from_start))
+        costs = torch.hypot(traj.x - gx, traj.y - gy)
+        costs.sub_(from_start)
         probability = probability_of(costs, data.g_star, data.inattention)
         on_length, on_belief = _term_vectors(tuple(data.step_weights.tolist()), *self._scales)
         return torch.addmv(traj.step_length @ on_length, probability, on_belief)
@@ -57,3 +55,18 @@ def _term_vectors(weights: tuple[float, ...], on_length: float, on_belief: float
     w = torch.tensor(weights)
     tail = w.flip(0).cumsum(0).flip(0)
     return tail * on_length, w * on_belief
+
+
+@lru_cache(maxsize=64)
+def _intent_tensors(
+    intents: tuple[tuple[float, float], ...], start: tuple[float, float]
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Intent x, intent y and ||s_a - g|| as (G, 1, 1) tensors against (K, T) rollouts.
+
+    A traversal keeps its intents and its start, so these are made once per traversal, not every tick.
+    """
+    goals = np.array(intents, dtype=np.float32).reshape(-1, 2)
+    gx, gy = (np.ascontiguousarray(c)[:, None, None] for c in goals.T)
+    from_start = np.hypot(gx - np.float32(start[0]), gy - np.float32(start[1]))
+    with torch.inference_mode(False):
+        return torch.from_numpy(gx), torch.from_numpy(gy), torch.from_numpy(from_start)
