@@ -213,15 +213,19 @@ class SocialMomentum(Strategy):
             if abs(momentum) > self.undecided:
                 self.memory[human.id] = math.copysign(1.0, momentum)
             sides.append(self.memory.get(human.id, 0.0))
+        # A few humans, so plain Python picks the lead one; the arrays are for the record and the critic.
         side_arr, weight_arr = np.array(sides), np.array(weights)
-        lead = int(np.argmax(weight_arr)) if len(weights) and weight_arr.max() > 0 else None
-        lead_side = side_arr[lead] if lead is not None else 0.0
+        lead = max(range(len(weights)), key=weights.__getitem__) if weights and max(weights) > 0 else None
+        lead_side = sides[lead] if lead is not None else 0.0
         if lead_side == 0.0:
-            return IntentChoice(LANES, np.zeros((0, 2)), None, np.full(2, 0.5), None, side_arr, weight_arr)
+            return IntentChoice(LANES, _NO_POSITIONS, None, np.array((0.5, 0.5)), None, side_arr, weight_arr)
         g_star = 1 if lead_side > 0 else 0
-        belief = np.eye(2)[g_star]
-        return IntentChoice(LANES, np.zeros((0, 2)), g_star, belief, lane_of_side(int(lead_side), scene.dest_end),
+        belief = np.array((0.0, 1.0) if g_star else (1.0, 0.0))
+        return IntentChoice(LANES, _NO_POSITIONS, g_star, belief, lane_of_side(int(lead_side), scene.dest_end),
                             side_arr, weight_arr)
+
+
+_NO_POSITIONS = np.zeros((0, 2))
 
 
 _CLASSES = {cls.name: cls for cls in (GoalLegibility, PassingSideLegibility, DynamicPassingSideLegibility,
