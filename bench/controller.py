@@ -141,9 +141,9 @@ def baseline_controller(strategy: str, setting: dict):
         sc = ours._scene(obs, obs.humans)
         choice = ours.strategy.choose(sc)
         state = torch.tensor([[h.x, h.y, h.vx, h.vy] for h in obs.humans])
-        pred = torch.from_numpy(predict_constant_velocity(state[:, :2].numpy(), state[:, 2:].numpy(), horizon, dt))
+        hx, hy = torch.from_numpy(predict_constant_velocity(obs.humans, horizon, dt))
         context.update(
-            hx=pred[..., 0], hy=pred[..., 1], hvx=state[:, 2], hvy=state[:, 3],
+            hx=hx, hy=hy, hvx=state[:, 2], hvy=state[:, 3],
             intents=torch.as_tensor(choice.positions, dtype=torch.float32) if len(choice.positions) else None,
             g_star=choice.g_star, start=sc.robot_start, addressed=sc.encounter is not None,
             side=_tensor_or_none(choice.side),

@@ -177,10 +177,10 @@ class Controller:
     def _cost_function(self, humans: tuple[HumanState, ...], choice: IntentChoice, scene: Scene):
         cfg = self.config
         horizon, dt = cfg.mppi.horizon, cfg.mppi.dt
-        state = np.array([[h.x, h.y, h.vx, h.vy] for h in humans], dtype=np.float32).reshape(-1, 4)
-        predicted = predict_constant_velocity(state[:, :2], state[:, 2:], horizon, dt)
-        hx, hy = torch.from_numpy(predicted[..., 0]), torch.from_numpy(predicted[..., 1])
-        hvx, hvy = torch.from_numpy(state[:, 2]), torch.from_numpy(state[:, 3])
+        predicted = predict_constant_velocity(humans, horizon, dt)
+        velocities = np.array(([h.vx for h in humans], [h.vy for h in humans]), dtype=np.float32)
+        hx, hy = torch.from_numpy(predicted[0]), torch.from_numpy(predicted[1])
+        hvx, hvy = torch.from_numpy(velocities[0]), torch.from_numpy(velocities[1])
         intents = _float_tensor(choice.positions) if len(choice.positions) else None
         side, side_weight = _float_tensor(choice.side), _float_tensor(choice.side_weight)
         # Legibility speaks to the person this traversal meets; once they are behind the robot it is off.

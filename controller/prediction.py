@@ -9,8 +9,11 @@ samples to dropped frames reaches back to the last sample older than the interva
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 
 import numpy as np
+
+from controller.types import HumanState
 
 
 class VelocityEstimator:
@@ -60,12 +63,13 @@ class VelocityEstimator:
         self._samples.clear()
 
 
-def predict_constant_velocity(positions: np.ndarray, velocities: np.ndarray, horizon: int, dt: float) -> np.ndarray:
-    """Positions of every human at steps 1..horizon, shape (H, T, 2), from (H, 2) positions and velocities.
+def predict_constant_velocity(humans: Sequence[HumanState], horizon: int, dt: float) -> np.ndarray:
+    """Positions of every human at steps 1..horizon, shape (2, H, T): x rows, then y rows.
 
-    A handful of humans over ten steps is a few dozen numbers, so this is numpy: the solver takes the result
-    with ``torch.from_numpy`` without a copy.
+    A handful of humans over ten steps is a few dozen numbers, so this is plain arithmetic into one float32
+    array; each (H, T) row block is contiguous, and the solver takes it with ``torch.from_numpy``.
     """
-    positions, velocities = np.asarray(positions), np.asarray(velocities)
-    steps = np.arange(1, horizon + 1, dtype=positions.dtype) * positions.dtype.type(dt)
-    return positions[:, None, :] + velocities[:, None, :] * steps[None, :, None]
+    times = [k * dt for k in range(1, horizon + 1)]
+    xs = [[h.x + h.vx * t for t in times] for h in humans]
+    ys = [[h.y + h.vy * t for t in times] for h in humans]
+    return np.array((xs, ys), dtype=np.float32).reshape(2, len(humans), horizon)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from controller.prediction import VelocityEstimator, predict_constant_velocity
+from controller.types import HumanState
 
 
 def test_constant_velocity_track_at_mocap_rate():
@@ -45,9 +46,13 @@ def test_bad_parameters():
 
 
 def test_cv_propagation_for_several_humans():
-    pos = np.array([[0.0, 2.5], [1.0, 0.0]], dtype=np.float32)
-    vel = np.array([[0.0, -1.0], [0.5, 0.0]], dtype=np.float32)
-    pred = predict_constant_velocity(pos, vel, horizon=10, dt=0.3)
-    assert pred.shape == (2, 10, 2) and pred.dtype == np.float32
-    assert pred[0, -1].tolist() == pytest.approx([0.0, -0.5])
-    assert pred[1, 0].tolist() == pytest.approx([1.15, 0.0])
+    humans = (HumanState("a", 0.0, 2.5, 0.0, 0.0, -1.0), HumanState("b", 1.0, 0.0, 0.0, 0.5, 0.0))
+    pred = predict_constant_velocity(humans, horizon=10, dt=0.3)
+    assert pred.shape == (2, 2, 10) and pred.dtype == np.float32
+    assert pred[:, 0, -1].tolist() == pytest.approx([0.0, -0.5])
+    assert pred[:, 1, 0].tolist() == pytest.approx([1.15, 0.0])
+    assert pred[0].flags.c_contiguous and pred[1].flags.c_contiguous
+
+
+def test_cv_propagation_without_humans():
+    assert predict_constant_velocity((), horizon=10, dt=0.3).shape == (2, 0, 10)
