@@ -18,4 +18,5 @@ class EffortCritic(Critic):
     weight: float = 1.0
 
     def score(self, data: CriticData) -> torch.Tensor:
-        return data.omega.square() @ filled(data.omega.shape[1], self.weight)
+        omega = data.omega
+        return omega.square() @ filled(omega.shape[1], self.weight)
