@@ -22,21 +22,11 @@ class SmoothnessCritic(Critic):
 
     def score(self, data: CriticData) -> torch.Tensor:
         u = data.controls
-        samples, horizon = u.shape[0], u.shape[1]
-        # Every change u_k - u_{k-1} at once, as flattened controls times a difference matrix; the first
-        # step's change is from the previous command, which enters as an offset.
-        offset = np.zeros(2 * horizon, dtype=np.float32)
-        offset[:2] = -data.prev_v, -data.prev_omega
-        changes = torch.addmm(torch.from_numpy(offset), u.reshape(samples, -1), _differences(horizon)).square_()
-        return changes @ _change_weights(horizon, self.v_weight * self.weight, self.omega_weight * self.weight)
-
-
-@lru_cache(maxsize=16)
-def _differences(horizon: int) -> torch.Tensor:
-    """(2T, 2T) matrix D with (u D)_j = u_j - u_{j-2} on (v, omega)-interleaved controls, and u_j for j < 2."""
-    size = 2 * horizon
-    with torch.inference_mode(False):
-        return torch.eye(size) - torch.diag(torch.ones(size - 2), 2)
+        previous = torch.from_numpy(np.array([data.prev_v, data.prev_omega], dtype=np.float32))
+        previous = previous.expand(u.shape[0], 1, 2)
+        changes = torch.diff(u, dim=1, prepend=previous).square_()
+        weights = _change_weights(u.shape[1], self.v_weight * self.weight, self.omega_weight * self.weight)
+        return changes.view(u.shape[0], -1) @ weights
 
 
 @lru_cache(maxsize=16)
