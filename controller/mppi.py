@@ -69,19 +69,20 @@ class MPPI:
     def shift(self, elapsed: float) -> None:
         """Advance the warm start by ``elapsed`` seconds, repeating the last control at the end.
 
-        The mean is a few numbers, so this is numpy arithmetic on the tensor's memory.
+        The mean is a few numbers, so this is plain arithmetic on its rows.
         """
         if elapsed <= 0.0:
             return
         steps = elapsed / self.config.dt
         whole = min(int(math.floor(steps)), self.config.horizon)
-        mean = self.mean.numpy()
-        # a new array either way: the previous mean may still be referenced by the last result
-        mean = np.concatenate((mean[whole:], np.repeat(mean[-1:], whole, axis=0))) if whole else mean.copy()
+        rows = self.mean.tolist()
+        if whole:
+            rows = rows[whole:] + rows[-1:] * whole
         frac = steps - math.floor(steps)
         if frac > 0.0:
-            mean[:-1] += frac * (mean[1:] - mean[:-1])
-        self.mean = torch.from_numpy(mean)
+            ahead = zip(rows[:-1], rows[1:], strict=True)
+            rows = [(v + frac * (nv - v), w + frac * (nw - w)) for (v, w), (nv, nw) in ahead] + rows[-1:]
+        self.mean = torch.from_numpy(np.array(rows, dtype=np.float32))
 
     def solve(self, x: float, y: float, yaw: float, cost: CostFunction) -> MPPIResult:
         """Sample, score and update from the state (x, y, yaw); returns the control to apply now."""
