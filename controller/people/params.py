@@ -35,6 +35,8 @@ RANGES: dict[str, tuple[float, float]] = {
     "max_accel": (0.3, 3.0),
     "max_lateral_speed": (0.2, 1.0),
     "wander": (0.0, 0.15),
+    "sway": (0.0, 0.06),
+    "stride_length": (0.8, 1.8),
     "dwell": (0.0, 30.0),
     "glance_interval": (0.0, 10.0),
     "glance_duration": (0.05, 3.0),
@@ -65,6 +67,8 @@ class PersonParams:
         max_lateral_accel, max_accel: bounds on lateral and longitudinal acceleration.
         max_lateral_speed: bound on the sidestep speed.
         wander: standard deviation (m) of the slow lateral wander of the walking line.
+        sway: amplitude (m) of the tracked trunk's side-to-side swing, once per stride, about the line.
+        stride_length: distance walked per stride (two steps), the period of the sway.
         dwell: time at an easel placing the sticker before turning around.
         glance_interval: mean time between glances at the robot when distracted (0 = continuous attention).
         glance_duration: how long each glance lasts.
@@ -90,6 +94,8 @@ class PersonParams:
     max_accel: float = 1.2
     max_lateral_speed: float = 0.6
     wander: float = 0.03
+    sway: float = 0.025
+    stride_length: float = 1.3
     dwell: float = 1.5
     glance_interval: float = 0.0
     glance_duration: float = 0.4

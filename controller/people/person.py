@@ -101,7 +101,9 @@ class Person:
         self.station_x = station_x
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.end = end
-        self.x, self.y = station_x, end * hallway.human_station_y
+        self.line_x, self.y = station_x, end * hallway.human_station_y
+        self.x = self.line_x  # tracked trunk: the walking line plus gait sway
+        self._sway_phase = 0.0
         self.vx = self.vy = 0.0
         self.yaw = wrap_angle(-end * math.pi / 2.0)
         self.mode = "waiting"
@@ -259,7 +261,7 @@ class Person:
         if est is None:
             return None
         rx, ry, rvx, rvy = est
-        dpx, dpy = rx - self.x, ry - self.y
+        dpx, dpy = rx - self.line_x, ry - self.y
         dvx, dvy = rvx - self.vx, rvy - self.vy
         if self.speed < 0.2:  # still setting off: the person expects to walk at its own pace
             dvy = rvy - self.direction * self.params.speed
@@ -276,7 +278,7 @@ class Person:
             self._passed = True
             return None
         now = self._history[-1]
-        near = math.hypot(now.x - self.x, now.y - self.y) < PERIPHERAL_RANGE
+        near = math.hypot(now.x - self.line_x, now.y - self.y) < PERIPHERAL_RANGE
         attending = self._attending(t) or near
         if attending:
             self._look(t)
@@ -334,10 +336,10 @@ class Person:
         p = self.params
         line = self.station_x + self._wander
         if self._passed:
-            return max(-0.3, min(0.3, 0.8 * (line - self.x)))
+            return max(-0.3, min(0.3, 0.8 * (line - self.line_x)))
         meeting = self._meeting(t)
         if self._lane is None or meeting is None:
-            return max(-0.3, min(0.3, 0.8 * (line - self.x))) if self._lane is None else 0.0
+            return max(-0.3, min(0.3, 0.8 * (line - self.line_x))) if self._lane is None else 0.0
         tau, mpd, _ = meeting
         if tau > p.horizon:
             return 0.0
@@ -346,7 +348,7 @@ class Person:
         rx, _, rvx, _ = est
         away = -1.0 if (self._robot_on_my_right == (self.direction > 0)) else 1.0  # world sign to move toward
         wanted_gap = p.comfort_mpd
-        predicted_gap = away * ((self.x + self.vx * tau) - (rx + rvx * tau))
+        predicted_gap = away * ((self.line_x + self.vx * tau) - (rx + rvx * tau))
         if predicted_gap >= wanted_gap and mpd >= p.comfort_mpd:
             return self.vx * 0.5  # clearance is fine: let the sidestep die out
         needed = wanted_gap - predicted_gap
@@ -374,12 +376,12 @@ class Person:
             )
         vx_des = self._lateral_velocity_wanted(t)
         for ox, oy in others:
-            d = math.hypot(self.x - ox, self.y - oy)
+            d = math.hypot(self.line_x - ox, self.y - oy)
             if 1e-9 < d < _PERSON_RANGE:
-                vx_des += 0.6 * (self.x - ox) / d * (_PERSON_RANGE - d) / _PERSON_RANGE
+                vx_des += 0.6 * (self.line_x - ox) / d * (_PERSON_RANGE - d) / _PERSON_RANGE
         vx_des = max(-p.max_lateral_speed, min(p.max_lateral_speed, vx_des))
         limit = hw.half_width - hw.human_radius - 0.02
-        if (self.x >= limit and vx_des > 0.0) or (self.x <= -limit and vx_des < 0.0):
+        if (self.line_x >= limit and vx_des > 0.0) or (self.line_x <= -limit and vx_des < 0.0):
             vx_des = 0.0
         ax = max(-p.max_lateral_accel, min(p.max_lateral_accel, (vx_des - self.vx) / _LATERAL_TAU))
         # Longitudinal: the preferred speed, given up in part while undecided in conflict, stopping at the station.
@@ -393,10 +395,10 @@ class Person:
         self.vy += ay * dt
         if self.vy * self.direction < 0.0:
             self.vy = 0.0
-        self.x += self.vx * dt
+        self.line_x += self.vx * dt
         self.y += self.vy * dt
-        if abs(self.x) > limit + 0.02:
-            self.x = math.copysign(limit + 0.02, self.x)
+        if abs(self.line_x) > limit + 0.02:
+            self.line_x = math.copysign(limit + 0.02, self.line_x)
             self.vx = 0.0
         end = hw.half_length - hw.human_radius
         if abs(self.y) > end:
@@ -407,6 +409,17 @@ class Person:
             self.first_lateral_move[-1] = t - self._depart_time
         if self.speed > 0.1:
             self.yaw = math.atan2(self.vy, self.vx)
+        self._sway(dt)
+
+    def _sway(self, dt: float) -> None:
+        """The tracked trunk swings side to side once per stride about the walking line, in proportion to
+        the walking speed up to the preferred one (none while standing)."""
+        p = self.params
+        if p.sway <= 0.0:
+            self.x = self.line_x
+            return
+        self._sway_phase = (self._sway_phase + 2.0 * math.pi * abs(self.vy) * dt / p.stride_length) % (2.0 * math.pi)
+        self.x = self.line_x + p.sway * min(1.0, abs(self.vy) / p.speed) * math.sin(self._sway_phase)
 
     def _arrived(self) -> bool:
         remaining = self.direction * (self.direction * self.hallway.human_station_y - self.y)
@@ -418,5 +431,6 @@ class Person:
             return
         scale = max(0.0, speed - self.params.max_accel * dt) / speed
         self.vx, self.vy = self.vx * scale, self.vy * scale
-        self.x += self.vx * dt
+        self.line_x += self.vx * dt
         self.y += self.vy * dt
+        self._sway(dt)

@@ -13,7 +13,7 @@ import json
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -38,6 +38,8 @@ DISTRACTION_KEYS = {
     "reaction_delay_add": (0.0, 1.0),
 }
 """What distraction changes: the mean walking speed, a factor on lambda_h, glances, a later start."""
+ROBOT_LAG_RANGE = (0.0, 0.6)
+"""s: from an ideal base to a sluggish one (a first-order response reaching 63 % of a command in 0.6 s)."""
 
 
 def _frozen(mapping: Mapping[str, float]) -> Mapping[str, float]:
@@ -53,8 +55,12 @@ class Population:
     spread: Mapping[str, float] = field(default_factory=dict)
     distraction: Mapping[str, float] = field(default_factory=dict)
     speed_spread: float = 0.07
+    robot_lag: float = 0.0
+    """Velocity-response lag (s) of the simulated base these people were fitted with: the fit's one robot-side
+    parameter, since an ideal base turns aside sooner than any real one (``SimConfig.actuation_lag``)."""
 
     def __post_init__(self) -> None:
+        check_range("robot_lag", self.robot_lag, *ROBOT_LAG_RANGE)
         defaults = PersonParams()
         median = {name: getattr(defaults, name) for name in RANGES} | dict(self.median)
         for name, value in median.items():
@@ -80,7 +86,7 @@ class Population:
         object.__setattr__(self, "distraction", _frozen(distraction))
 
     def with_median(self, **values: float) -> Population:
-        return Population(self.version, {**self.median, **values}, self.spread, self.distraction, self.speed_spread)
+        return replace(self, median={**self.median, **values})
 
     def sample(self, rng: np.random.Generator, *, distracted: bool = False) -> PersonParams:
         """One participant, drawn with ``rng``; distracted participants get Study 2's manipulation."""
@@ -131,6 +137,7 @@ class Population:
             "spread": dict(self.spread),
             "distraction": dict(self.distraction),
             "speed_spread": self.speed_spread,
+            "robot_lag": self.robot_lag,
         }
 
     @classmethod
@@ -141,6 +148,7 @@ class Population:
             spread=data.get("spread", {}),
             distraction=data.get("distraction", {}),
             speed_spread=float(data.get("speed_spread", 0.07)),
+            robot_lag=float(data.get("robot_lag", 0.0)),
         )
 
 

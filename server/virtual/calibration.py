@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,11 +34,20 @@ SPACE: dict[str, tuple[float, float, bool]] = {
     "speed": (0.9, 1.4, False),
     "reaction_delay": (0.1, 1.2, False),
     "max_lateral_speed": (0.2, 1.0, False),
+    "sway": (0.0, 0.05, False),
+    "robot_lag": (0.0, 0.5, False),
 }
-"""Population medians searched: name -> (low, high, log scale). Inside each parameter's documented range."""
+"""Searched: name -> (low, high, log scale), inside each documented range. All are population medians except
+``robot_lag``, the simulated base's velocity-response lag (``Population.robot_lag``)."""
 
 MISSING_PENALTY = 25.0  # a cell without a finite simulated mean counts as 5 CI half-widths off
 SPEED_SD = 0.02
+
+
+def candidate(base: Population, values: Mapping[str, float]) -> Population:
+    """``base`` with the searched values: the medians, and the base's lag."""
+    medians = {k: v for k, v in values.items() if k != "robot_lag"}
+    return replace(base.with_median(**medians), robot_lag=values.get("robot_lag", base.robot_lag))
 
 
 def panel_specs(
@@ -54,7 +63,7 @@ def panel_specs(
     rng = np.random.default_rng(seed)
     people = [population.sample(rng, distracted=distracted).to_dict() for _ in range(participants)]
     return [
-        TrialSpec(strategy, person, seed=seed * 1000 + i + 1, traversals=traversals)
+        TrialSpec(strategy, person, seed=seed * 1000 + i + 1, traversals=traversals, actuation_lag=population.robot_lag)
         for i, person in enumerate(people)
         for strategy in strategies
     ]
@@ -161,7 +170,8 @@ def calibrate(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
     # The first proposal is the base population itself (clipped into the space), so a fit never ends worse.
-    study.enqueue_trial({name: min(hi, max(lo, base.median[name])) for name, (lo, hi, _) in SPACE.items()})
+    start = {**base.median, "robot_lag": base.robot_lag}
+    study.enqueue_trial({name: min(hi, max(lo, start[name])) for name, (lo, hi, _) in SPACE.items()})
     history: list[dict[str, Any]] = []
     best: tuple[float, Population, dict] | None = None
     done = 0
@@ -170,7 +180,7 @@ def calibrate(
         candidates = []
         for trial in trials:
             values = {name: trial.suggest_float(name, lo, hi, log=log) for name, (lo, hi, log) in SPACE.items()}
-            candidates.append((trial, values, base.with_median(**values)))
+            candidates.append((trial, values, candidate(base, values)))
         specs_per = [
             panel_specs(pop, participants=participants, strategies=strategies, traversals=traversals, seed=seed)
             for _, _, pop in candidates

@@ -27,6 +27,7 @@ class TrialSpec:
     participant_code: str = ""
     condition: str = ""
     level: str | None = None
+    actuation_lag: float = 0.0
 
 
 def _increasing(rows: list[tuple[float, float, float]]) -> np.ndarray:
@@ -81,7 +82,7 @@ def run_trial(spec: TrialSpec, keep_frames: bool = False) -> dict[str, Any]:
         spec.strategy,
         traversals=spec.traversals,
         seed=spec.seed,
-        sim=SimConfig(seed=spec.seed, participants=(person,)),
+        sim=SimConfig(seed=spec.seed, participants=(person,), actuation_lag=spec.actuation_lag),
         subscribers=[frames.append],
         profile=spec.profile,
     )

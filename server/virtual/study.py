@@ -77,6 +77,7 @@ def plan_specs(
                     participant_code=code,
                     condition=condition,
                     level=level,
+                    actuation_lag=pop.robot_lag,
                 )
             )
     return specs

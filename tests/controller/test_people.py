@@ -77,6 +77,29 @@ def test_distraction_delays_the_first_lateral_move():
     assert np.mean(distracted) > np.mean(attentive) + 0.3, (attentive, distracted)
 
 
+def test_the_tracked_trunk_sways_once_per_stride_about_the_walking_line():
+    params = PersonParams(**QUIET, sway=0.03, stride_length=1.2)
+    person = Person(params, rng=np.random.default_rng(0))
+    person.hear_go(0.0)
+    offsets, speeds = [], []
+    for i in range(int(4.0 / DT)):
+        person.step(i * DT, DT, scripted(0.9)(i * DT))
+        offsets.append(person.x - person.line_x)
+        speeds.append(abs(person.vy))
+    offsets, speeds = np.array(offsets), np.array(speeds)
+    assert np.all(offsets[: int(0.3 / DT)] == 0.0), "no sway before setting off"
+    walking = offsets[speeds > 0.95 * params.speed]
+    assert 0.025 < np.abs(walking).max() <= 0.03 + 1e-9, "swings by its amplitude at the preferred speed"
+    crossings = np.flatnonzero(np.diff(np.sign(walking)) != 0)
+    period = 2.0 * np.median(np.diff(crossings)) * DT
+    assert period == pytest.approx(params.stride_length / params.speed, rel=0.1), "one swing per stride"
+    quiet = Person(PersonParams(**QUIET, sway=0.0), rng=np.random.default_rng(0))
+    quiet.hear_go(0.0)
+    for i in range(int(2.0 / DT)):
+        quiet.step(i * DT, DT, scripted(0.9)(i * DT))
+        assert quiet.x == quiet.line_x
+
+
 def test_the_convention_prior_settles_a_centred_robot_on_the_conventional_side():
     person, _ = encounter(PersonParams(**QUIET, keep_right=0.9), scripted(0.0))
     # Walking toward -y, keeping right means the world left lane (x < 0)... of the robot's: the person

@@ -72,3 +72,20 @@ def test_cell_means_leave_out_trials_without_a_measure():
 def test_bad_budget_is_refused_by_name(tmp_path, capsys):
     assert main(["calibrate", "--budget", "0", "--preset-dir", str(tmp_path), "--workers", "1"]) == 2
     assert "budget must be" in capsys.readouterr().err
+
+
+def test_the_fitted_robot_lag_travels_with_the_population_into_every_simulated_trial(tmp_path):
+    from dataclasses import replace
+
+    from controller.people.population import Population, load_population, save_population
+    from server.virtual.calibration import candidate, panel_specs
+
+    fitted = candidate(Population(), {"comfort_mpd": 0.8, "robot_lag": 0.25})
+    assert fitted.median["comfort_mpd"] == 0.8 and fitted.robot_lag == 0.25
+    save_population(fitted, {"note": "test"}, tmp_path)
+    stored = load_population("v1", tmp_path)
+    assert stored.robot_lag == 0.25
+    specs = panel_specs(stored, participants=2, strategies=("SM", "NL"), traversals=1, seed=0)
+    assert {s.actuation_lag for s in specs} == {0.25}
+    with pytest.raises(ValueError, match="robot_lag"):
+        replace(stored, robot_lag=0.9)
