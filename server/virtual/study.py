@@ -3,7 +3,8 @@
 Enrolment (between-subjects level and Latin-square row as for anyone), consent recorded for a simulated
 person, the practice round skipped, every trial simulated (in parallel as Ray tasks, with the trial's own
 seed and the participant's fixed draw from the population) and stored through the recorder, questionnaires
-handled by the declared response model ("skip": every questionnaire step is skipped with that reason),
+handled by the declared response model (``RESPONSE_MODELS``: "skip" skips every questionnaire step with
+that reason; "paper-ordinal" answers every item through the tablet's path, ``server.virtual.responses``),
 then the analysis report. The study is marked virtual (``server.study.virtual``) so no real-data export
 takes it, and by default it lives in its own database under ``data/virtual/``.
 """
@@ -29,10 +30,13 @@ from server.study.studies import create_study
 from server.study.virtual import virtual_definition
 from server.virtual.evaluate import TrialSpec
 from server.virtual.pool import TrialPool
+from server.virtual.responses import Experience, PaperOrdinal, Respondent, answer_due_questionnaires
 
 ACTOR = "virtual-study"
-RESPONSE_MODELS = ("skip",)
-"""Declared response models for questionnaires: "skip" leaves every questionnaire unanswered (skipped)."""
+RESPONSE_MODELS = ("skip", PaperOrdinal.name)
+"""Declared response models for questionnaires: "skip" leaves every questionnaire unanswered (skipped);
+"paper-ordinal" answers them from the model calibrated to the paper's subjective results
+(``server.virtual.responses``, docs/virtual.md)."""
 DISTRACTED_LEVELS = ("distraction", "distracted")
 
 
@@ -43,6 +47,7 @@ class VirtualStudy:
     participants: list[str]
     results: list[dict[str, Any]] = field(default_factory=list)
     frames_recorded: int = 0
+    answers_stored: int = 0
 
 
 def _consent(study) -> dict:
@@ -89,6 +94,16 @@ def _skip_questionnaires(session: Session, participant_id: int, response_model: 
         skip_step(session, participant_id, actor=ACTOR, reason=reason)
 
 
+def _questionnaires(
+    session: Session, participant_id: int, respondent: Respondent | None, experience: Experience | None
+) -> int:
+    """The questionnaire steps now due: answered by ``respondent``, or skipped ("skip"); answers stored."""
+    if respondent is None:
+        _skip_questionnaires(session, participant_id, "skip")
+        return 0
+    return answer_due_questionnaires(session, participant_id, respondent, experience, actor=ACTOR)
+
+
 def run_virtual_study(
     engine,
     definition: StudyCreate,
@@ -112,6 +127,7 @@ def run_virtual_study(
         raise ValueError(f"participants must be an integer in [1, 10000], got {participants!r}")
     if response_model not in RESPONSE_MODELS:
         raise ValueError(f"response_model must be one of {list(RESPONSE_MODELS)}, got {response_model!r}")
+    model = PaperOrdinal(seed) if response_model == PaperOrdinal.name else None
     if traversals is not None:
         definition = definition.model_copy(update={"traversals_per_trial": traversals})
     definition = virtual_definition(definition, label)
@@ -135,7 +151,8 @@ def run_virtual_study(
         by_person: dict[str, list[dict[str, Any]]] = {}
         for spec, result in zip(specs, results, strict=True):
             by_person.setdefault(spec.participant_code, []).append({**result, "spec": spec})
-        for pid, code, _, _ in people:
+        for index, (pid, code, level, _) in enumerate(people):
+            respondent = None if model is None else model.respondent(index, distracted=level in DISTRACTED_LEVELS)
             with session_factory() as session:
                 record_consent(session, pid, consent, actor=ACTOR)
                 complete_step(session, pid, "instructions", actor=ACTOR)
@@ -153,13 +170,14 @@ def run_virtual_study(
                     if not recorder.flush(120.0):
                         raise RuntimeError("the recorder did not commit the virtual trial's frames in time")
                     finish_trial(session, trial.id, actor=ACTOR)
-                    _skip_questionnaires(session, pid, response_model)
+                    experience = Experience.of_trial(spec.strategy, result)
+                    out.answers_stored += _questionnaires(session, pid, respondent, experience)
                     result.pop("header", None)
                     out.results.append(
                         {k: v for k, v in result.items() if k != "spec"}
                         | {"participant": code, "condition": spec.condition, "level": spec.level}
                     )
-                _skip_questionnaires(session, pid, response_model)
+                out.answers_stored += _questionnaires(session, pid, respondent, None)
                 complete_step(session, pid, "debrief", actor=ACTOR)
     finally:
         status = recorder.stop()

@@ -1,0 +1,409 @@
+"""The declared questionnaire response model "paper-ordinal": simulated participants answer every item due.
+
+A virtual study's participants answer through the tablet's own path (show the page, save each
+instrument's page, submit the step: ``server.study.views``), so every answer passes the same validation
+and lands in the same tables as a real participant's. What they answer is a stated generative model,
+calibrated to the seed paper's reported subjective results:
+
+**Ordinal items** (``scale`` / ``integer``): a mixed-effects cumulative-logit model with unit-spaced
+thresholds. For item *i* of construct *c* asked after a trial with strategy *a*::
+
+    y* = theta[c, a, distracted] + u[p, family] + v[p, trial, family] + contact * shift[c] + tau * L
+    Y  = clip(floor(y* + 1/2), min, max)      i.e.  P(Y <= k) = logistic((k + 1/2 - eta) / tau)
+
+``u ~ N(0, sd_participant²)`` is the participant's intercept (drawn once), ``v ~ N(0, sd_trial²)`` the
+trial's shock shared by one family's items (e.g. the six RoSAS competence items), ``L`` standard
+logistic item noise with ``tau`` = :data:`ITEM_NOISE` scale points. ``theta`` is solved (Gauss-Hermite
+over ``u + v``) so the *expected* answer, marginal over participants, equals the target mean below.
+
+**Targets** (``CONSTRUCTS``; numbers in :data:`PAPER`):
+
+- RoSAS Competence / Discomfort items: the paper's Study 1 EMMs per strategy (Table "Estimated means
+  (EMMs, 95 % CI) of RoSAS Competence and Discomfort"). The paper reports the subscale only: every item
+  of a subscale gets its subscale's target.
+- L1 (collision risk), NASA-TLX Mental, Physical, Frustration: the paper gives their per-strategy EMMs
+  only as a figure, with significant contrasts (L1: NL, GL, PL above SM; GL, PL above DPL; Mental and
+  Frustration: NL above DPL; Mental, Physical, Frustration: GL above DPL and SM). Their strategy effect is
+  the *strain index* S[a] = (Discomfort[a] - mean) - (Competence[a] - mean) from the RoSAS table, which
+  orders GL > PL > NL > SM > DPL and so agrees with every one of those contrasts, scaled from RoSAS
+  points by scale width (L1: 6/8, TLX: 20/8).
+- Levels: NASA-TLX items are centred so that the mean over DPL, SM, NL of Mental demand is 4.14, the
+  paper's no-distraction mental demand (Study 2 "Analysis": its no-distraction cohort is Study 1's on
+  those three strategies); the other TLX items, whose levels the paper does not report, take the same
+  level. L1 sits at the relative position of mean Discomfort on its scale, L2 at that of mean Competence.
+- No strategy effect (the paper found none): L2, TLX Temporal, Performance, Effort.
+- Distracted participants (Study 2's distraction level): strategy effects are multiplied by
+  :data:`DISTRACTED_EFFECT` (declared, not a paper number: the paper finds no subjective differences
+  under distraction and no significant interaction, and reports no per-strategy numbers), Mental demand
+  is shifted so its DPL/SM/NL mean is 8.58 (Study 2 "Analysis"), and the RoSAS trial shocks shrink to the
+  paper's lower residual variances under distraction (Study 2 "Exploratory Analysis").
+- A strategy the paper did not run gets the mean over the paper's five (no effect); an end-of-session
+  instrument (no trial) likewise.
+
+**Spreads**: RoSAS participant SDs from the EMM CI widths (N = 45: ``sd_u² = 45 (halfwidth / 1.96)² -
+residual``) and trial SDs from the paper's residual variances (1.24, 0.71; less the item-noise share of a
+six-item mean). TLX: total within-cell SD 3.56 from the mental demand CI (0.60 half-width, 135 trials),
+split between participant and trial in Discomfort's proportion. L1 / L2: Discomfort's / Competence's SDs
+times 6/8. Only the means are calibrated; floors and ceilings make the answered SDs smaller than these.
+
+**Experience** (what the model reads of the trial ``run_trial`` returned): only ``min_separation``. A
+trial in which the person came within the robot's and person's combined radius
+(``controller.PAPER_HALLWAY.combined_radius``, 0.45 m) counts as a contact, which the paper's
+participants did not report; it shifts Competence and L2 down and Discomfort, L1, Mental, Physical and
+Frustration up by :data:`CONTACT_SHIFT` of the scale's width (declared).
+
+**Other items.** Demographics: age, gender and robotics familiarity drawn from the paper's cohort
+descriptions (Study 1 for everyone not distracted, Study 2 for the distraction cohort). A choice item with
+a ``key`` (a quiz, a comprehension or attention check) is answered correctly with probability
+:data:`P_CORRECT` = 0.911^(1/9) (91.1 % of Study 2's participants answered all nine of the listening task's
+questions correctly), otherwise with one of the wrong choices at random. Optional free text is left blank;
+required free text gets :data:`DECLARED_TEXT`. The instrument schema has no reverse-keyed flag: each
+modelled item has its target in its own direction (Discomfort items have Discomfort's means; TLX
+Performance runs 1 = perfect to 21 = failure and has no strategy effect). An item of an instrument
+(id, version) the model does not know is answered **uniformly** over its allowed answers (same rules for
+keys and text).
+
+**Seeded**: a participant's draws come from ``SeedSequence([seed, STREAM, participant index])`` and each
+instrument's from the same plus the step and instrument names, so the same seed gives the same answers
+whatever order the pages are shown in.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass
+from functools import cache
+from typing import Any
+
+import numpy as np
+from sqlmodel import Session
+
+from controller import PAPER_HALLWAY
+from server.study import views
+from server.study.instruments import Instrument, Item, get_instrument
+from server.study.plan import session_state
+
+NAME = "paper-ordinal"
+STREAM = 0x7E5
+"""Keeps the response draws apart from the trial draws made from the same study seed."""
+
+STRATEGIES = ("SM", "DPL", "PL", "NL", "GL")
+
+#: Every number taken from the seed paper, with where it stands.
+PAPER = {
+    # Study 1, Table "Estimated means (EMMs, 95% CI) of RoSAS Competence and Discomfort ratings".
+    "competence": {"SM": 5.75, "DPL": 5.66, "PL": 5.05, "NL": 5.05, "GL": 4.62},
+    "competence_ci": {
+        "SM": (5.19, 6.31),
+        "DPL": (5.11, 6.22),
+        "PL": (4.49, 5.61),
+        "NL": (4.50, 5.61),
+        "GL": (4.06, 5.17),
+    },
+    "discomfort": {"SM": 2.52, "DPL": 2.30, "PL": 2.95, "NL": 2.53, "GL": 3.09},
+    "discomfort_ci": {
+        "SM": (2.04, 2.99),
+        "DPL": (1.83, 2.78),
+        "PL": (2.48, 3.43),
+        "NL": (2.06, 3.01),
+        "GL": (2.62, 3.57),
+    },
+    "participants": 45,
+    # Study 2 "Exploratory Analysis": residual variance (no distraction, distraction).
+    "residual_variance": {"competence": (1.24, 1.01), "discomfort": (0.71, 0.46)},
+    # Study 2 "Analysis": mental demand (mean, 95 % CI half-width) without / with distraction, on DPL, SM, NL.
+    "mental_demand": {"none": (4.14, 0.60), "distraction": (8.58, 0.72)},
+    "mental_demand_trials": 135,
+    # Study 2 "Analysis": 91.1 % of participants answered the listening task perfectly (3 passages x 3 questions).
+    "quiz_perfect": 0.911,
+    "quiz_questions": 9,
+    # Study 1 / Study 2 "Analysis": the cohorts.
+    "cohort": {
+        False: {
+            "age": (22.42, 2.75),
+            "gender": {"male": 32, "female": 12, "prefer_not_to_say": 1},
+            "fam": (3.68, 1.03),
+        },
+        True: {"age": (23.55, 4.05), "gender": {"male": 28, "female": 17}, "fam": (3.40, 0.91)},
+    },
+}
+
+# Declared, not from the paper.
+ITEM_NOISE = 0.5
+"""tau: the logistic item noise, in scale points (an item's own SD about 0.9 points)."""
+DISTRACTED_EFFECT = 0.5
+"""Share of the strategy effects a distracted participant's answers keep."""
+CONTACT_SHIFT = 0.25
+"""Latent shift of a contact trial, as a share of the affected item's scale width."""
+DECLARED_TEXT = "(virtual participant: no free-text answer)"
+FALLBACK = "uniform"
+"""Items of instruments the model does not know: uniform over the allowed answers."""
+P_CORRECT = PAPER["quiz_perfect"] ** (1.0 / PAPER["quiz_questions"])
+Z95 = 1.959964
+
+
+@dataclass(frozen=True)
+class Family:
+    """Items sharing a participant intercept and a trial shock (SDs in scale points)."""
+
+    sd_participant: float
+    sd_trial: float
+    sd_trial_distracted: float
+
+
+@dataclass(frozen=True)
+class Construct:
+    """What one item measures: its target mean per strategy (not distracted), its family, how a contact
+    moves it (+1 up, -1 down, 0 not at all) and its shift under distraction."""
+
+    family: str
+    low: int
+    high: int
+    means: dict[str, float]
+    contact: int = 0
+    distracted_shift: float = 0.0
+
+    @property
+    def grand(self) -> float:
+        return sum(self.means.values()) / len(self.means)
+
+    def target(self, strategy: str | None, distracted: bool) -> float:
+        mean = self.means.get(strategy, self.grand) if strategy else self.grand
+        if distracted:
+            mean = self.grand + DISTRACTED_EFFECT * (mean - self.grand) + self.distracted_shift
+        return mean
+
+
+def _mean(values) -> float:
+    values = list(values)
+    return sum(values) / len(values)
+
+
+def _six_item_noise() -> float:
+    """Residual variance a six-item mean gets from item noise and rounding alone."""
+    return (ITEM_NOISE**2 * math.pi**2 / 3 + 1 / 12) / 6
+
+
+def _rosas_family(scale: str) -> Family:
+    half = _mean((hi - lo) / 2 for lo, hi in PAPER[f"{scale}_ci"].values())
+    none, distracted = PAPER["residual_variance"][scale]
+    sd_u = math.sqrt(PAPER["participants"] * (half / Z95) ** 2 - none)
+    return Family(sd_u, math.sqrt(none - _six_item_noise()), math.sqrt(distracted - _six_item_noise()))
+
+
+def _narrower(family: Family, ratio: float) -> Family:
+    """``family``'s spreads on a scale ``ratio`` as wide (its no-distraction trial SD at both levels)."""
+    return Family(ratio * family.sd_participant, ratio * family.sd_trial, ratio * family.sd_trial)
+
+
+def _families() -> dict[str, Family]:
+    competence, discomfort = _rosas_family("competence"), _rosas_family("discomfort")
+    share = discomfort.sd_participant**2 / (discomfort.sd_participant**2 + discomfort.sd_trial**2 + _six_item_noise())
+    mean, half = PAPER["mental_demand"]["none"]
+    total = (half / Z95) ** 2 * PAPER["mental_demand_trials"]
+    trial = math.sqrt(max(total * (1 - share) - ITEM_NOISE**2 * math.pi**2 / 3 - 1 / 12, 0.0))
+    return {
+        "competence": competence,
+        "discomfort": discomfort,
+        "collision_risk": _narrower(discomfort, 6 / 8),
+        "legibility": _narrower(competence, 6 / 8),
+        "workload": Family(math.sqrt(total * share), trial, trial),
+    }
+
+
+def strain_index() -> dict[str, float]:
+    """(Discomfort - its mean) - (Competence - its mean) per strategy, in RoSAS points."""
+    comp, disc = PAPER["competence"], PAPER["discomfort"]
+    return {a: (disc[a] - _mean(disc.values())) - (comp[a] - _mean(comp.values())) for a in STRATEGIES}
+
+
+def _constructs() -> dict[str, Construct]:
+    comp, disc, strain = PAPER["competence"], PAPER["discomfort"], strain_index()
+    rel_disc = (_mean(disc.values()) - 1) / 8
+    rel_comp = (_mean(comp.values()) - 1) / 8
+    tlx_level = PAPER["mental_demand"]["none"][0] - 20 / 8 * _mean(strain[a] for a in ("DPL", "SM", "NL"))
+    tlx_strain = {a: tlx_level + 20 / 8 * strain[a] for a in STRATEGIES}
+    tlx_flat = dict.fromkeys(STRATEGIES, tlx_level)
+    mental = Construct("workload", 1, 21, tlx_strain, contact=1)
+    distracted_mean = _mean(mental.target(a, True) for a in ("DPL", "SM", "NL"))
+    return {
+        "competence": Construct("competence", 1, 9, dict(comp), contact=-1),
+        "discomfort": Construct("discomfort", 1, 9, dict(disc), contact=1),
+        "collision_risk": Construct(
+            "collision_risk", 1, 7, {a: 1 + 6 * rel_disc + 6 / 8 * strain[a] for a in STRATEGIES}, contact=1
+        ),
+        "legibility": Construct("legibility", 1, 7, dict.fromkeys(STRATEGIES, 1 + 6 * rel_comp), contact=-1),
+        "mental_demand": Construct(
+            "workload",
+            1,
+            21,
+            tlx_strain,
+            contact=1,
+            distracted_shift=PAPER["mental_demand"]["distraction"][0] - distracted_mean,
+        ),
+        "physical_demand": Construct("workload", 1, 21, tlx_strain, contact=1),
+        "frustration": Construct("workload", 1, 21, tlx_strain, contact=1),
+        "workload_flat": Construct("workload", 1, 21, tlx_flat),
+    }
+
+
+FAMILIES = _families()
+CONSTRUCTS = _constructs()
+
+_ROSAS_COMPETENCE = ("capable", "responsive", "interactive", "reliable", "competent", "knowledgeable")
+_ROSAS_DISCOMFORT = ("scary", "strange", "awkward", "dangerous", "awful", "aggressive")
+#: (instrument, version) -> item -> construct: the items the model knows.
+MODELLED: dict[tuple[str, int], dict[str, str]] = {
+    ("rosas", 1): {**dict.fromkeys(_ROSAS_COMPETENCE, "competence"), **dict.fromkeys(_ROSAS_DISCOMFORT, "discomfort")},
+    ("legibility", 1): {"L1": "collision_risk", "L2": "legibility"},
+    ("nasa_tlx", 1): {
+        "mental": "mental_demand",
+        "physical": "physical_demand",
+        "frustration": "frustration",
+        "temporal": "workload_flat",
+        "performance": "workload_flat",
+        "effort": "workload_flat",
+    },
+    ("demographics", 1): {"age": "cohort", "gender": "cohort", "robotics_familiarity": "cohort"},
+}
+
+_NODES, _WEIGHTS = np.polynomial.hermite_e.hermegauss(48)
+_WEIGHTS = _WEIGHTS / _WEIGHTS.sum()
+
+
+def expected_answer(location: float, sd: float, low: int, high: int, tau: float = ITEM_NOISE) -> float:
+    """E[Y] of the cumulative-logit item at latent ``location`` with a N(0, sd²) random effect."""
+    eta = location + sd * _NODES
+    cuts = np.arange(low, high) + 0.5
+    below = 1.0 / (1.0 + np.exp(-np.clip((cuts[:, None] - eta[None, :]) / tau, -60, 60)))
+    return float(np.dot(high - below.sum(axis=0), _WEIGHTS))
+
+
+@cache
+def latent_location(target: float, sd: float, low: int, high: int, tau: float = ITEM_NOISE) -> float:
+    """The location whose expected answer is ``target`` (bisection; the expectation rises with it)."""
+    if not low < target < high:
+        raise ValueError(f"target must lie strictly inside ({low}, {high}), got {target}")
+    lo, hi = low - 10 * (sd + tau) - 5, high + 10 * (sd + tau) + 5
+    for _ in range(100):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if expected_answer(mid, sd, low, high, tau) < target else (lo, mid)
+    return (lo + hi) / 2
+
+
+@dataclass(frozen=True)
+class Experience:
+    """What the model reads of one simulated trial: its strategy and whether the person touched the robot."""
+
+    strategy: str | None
+    contact: bool = False
+
+    @classmethod
+    def of_trial(cls, strategy: str, result: dict[str, Any]) -> Experience:
+        """From :func:`server.virtual.evaluate.run_trial`'s result (its ``min_separation`` only)."""
+        separation = float(result.get("min_separation", math.inf))
+        return cls(strategy, separation <= PAPER_HALLWAY.combined_radius)
+
+
+def _seed(*parts: int | str) -> np.random.Generator:
+    words = [p if isinstance(p, int) else zlib.crc32(p.encode()) for p in parts]
+    return np.random.default_rng(np.random.SeedSequence([STREAM, *words]))
+
+
+class Respondent:
+    """One simulated participant of the model: intercepts drawn once, answers per instrument and step."""
+
+    def __init__(self, seed: int, index: int, *, distracted: bool) -> None:
+        if not isinstance(index, int) or index < 0:
+            raise ValueError(f"index must be a non-negative integer, got {index!r}")
+        self.seed, self.index, self.distracted = seed, index, distracted
+        rng = _seed(seed, index)
+        self.intercepts = {name: float(rng.normal(0.0, fam.sd_participant)) for name, fam in sorted(FAMILIES.items())}
+
+    def answers(self, instrument: Instrument, *, step: str, experience: Experience | None) -> dict[str, int | str]:
+        """The answers to one instrument's page, ``{item: value}`` (blank optional text left out)."""
+        rng = _seed(self.seed, self.index, step, instrument.id)
+        known = MODELLED.get((instrument.id, instrument.version), {})
+        families = sorted({CONSTRUCTS[c].family for c in known.values() if c in CONSTRUCTS})
+        shocks = {f: float(rng.normal(0.0, self._sd_trial(f))) for f in families}
+        out: dict[str, int | str] = {}
+        for item in instrument.items:
+            construct = known.get(item.id)
+            if construct == "cohort":
+                value = self._cohort_answer(item, rng)
+            elif construct is not None:
+                value = self._ordinal(CONSTRUCTS[construct], shocks, experience, rng)
+            else:
+                value = _fallback(item, rng)
+            if value is not None:
+                out[item.id] = value
+        return out
+
+    def _sd_trial(self, family: str) -> float:
+        fam = FAMILIES[family]
+        return fam.sd_trial_distracted if self.distracted else fam.sd_trial
+
+    def _ordinal(self, c: Construct, shocks: dict, experience: Experience | None, rng) -> int:
+        strategy = experience.strategy if experience else None
+        spread = math.hypot(FAMILIES[c.family].sd_participant, self._sd_trial(c.family))
+        eta = latent_location(c.target(strategy, self.distracted), spread, c.low, c.high)
+        eta += self.intercepts[c.family] + shocks[c.family]
+        if experience is not None and experience.contact:
+            eta += c.contact * CONTACT_SHIFT * (c.high - c.low)
+        return int(np.clip(math.floor(eta + ITEM_NOISE * rng.logistic() + 0.5), c.low, c.high))
+
+    def _cohort_answer(self, item: Item, rng) -> int | str:
+        cohort = PAPER["cohort"][self.distracted]
+        if item.id == "age":
+            mean, sd = cohort["age"]
+            return int(np.clip(round(rng.normal(mean, sd)), item.min, item.max))
+        if item.id == "gender":
+            values, counts = zip(*cohort["gender"].items(), strict=True)
+            return str(rng.choice(values, p=np.array(counts) / sum(counts)))
+        mean, sd = cohort["fam"]
+        eta = latent_location(mean, sd, item.min, item.max) + rng.normal(0.0, sd) + ITEM_NOISE * rng.logistic()
+        return int(np.clip(math.floor(eta + 0.5), item.min, item.max))
+
+
+def _fallback(item: Item, rng) -> int | str | None:
+    """Keyed choices by :data:`P_CORRECT`, text as declared, everything else uniform over its answers."""
+    if item.kind in ("scale", "integer"):
+        return int(rng.integers(item.min, item.max + 1))
+    if item.kind == "choice":
+        if item.key is not None:
+            wrong = [v for v in item.choice_values if v != item.key]
+            return item.key if rng.random() < P_CORRECT else str(rng.choice(wrong))
+        return str(rng.choice(item.choice_values))
+    return DECLARED_TEXT if item.required else None
+
+
+class PaperOrdinal:
+    """The "paper-ordinal" response model of a virtual study run with ``seed``."""
+
+    name = NAME
+
+    def __init__(self, seed: int = 0) -> None:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        self.seed = seed
+
+    def respondent(self, index: int, *, distracted: bool) -> Respondent:
+        """The study's ``index``-th simulated participant (0-based, in enrolment order)."""
+        return Respondent(self.seed, index, distracted=distracted)
+
+
+def answer_due_questionnaires(
+    session: Session, participant_id: int, respondent: Respondent, experience: Experience | None, *, actor: str
+) -> int:
+    """Answer every questionnaire step now due as the tablet does (show, save each page, submit); returns
+    the answers stored. Invalid answers raise as they would for the tablet; nothing bypasses validation."""
+    stored = 0
+    while (step := session_state(session, participant_id).current) is not None and step.kind == "questionnaire":
+        shown = views.tablet_state(session, participant_id, actor=actor)
+        for page in shown.instruments:
+            instrument = get_instrument(page.id, page.version)
+            answers = respondent.answers(instrument, step=shown.step, experience=experience)
+            views.save_page(session, participant_id, step=shown.step, instrument=page.id, answers=answers)
+        stored += views.submit_step(session, participant_id, step=shown.step, extra=None, actor=actor)
+    return stored
