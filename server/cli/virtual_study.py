@@ -14,6 +14,8 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
+from server.virtual.response_models import DESCRIPTIONS, RESPONSE_MODELS
+
 STUDIES = {"study1": "STUDY_1", "study2": "STUDY_2"}
 
 
@@ -32,7 +34,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=2, help="local Ray CPUs (default 2)")
     p.add_argument("--traversals", type=int, default=None, help="override the study's traversals per trial")
     p.add_argument("--population", default=None, help="population preset (default: the newest)")
-    p.add_argument("--response-model", default="skip", help="questionnaire response model (declared): skip")
+    p.add_argument(
+        "--response-model",
+        default="skip",
+        choices=RESPONSE_MODELS,
+        help="questionnaire response model, one of the declared (docs/virtual.md): "
+        + "; ".join(f"{name}: {DESCRIPTIONS[name]}" for name in RESPONSE_MODELS)
+        + " (default: skip)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--database-url", default=None, help="default: sqlite under <data dir>/virtual/")
     p.add_argument("--out", type=Path, default=None, help="report folder (default <data dir>/virtual/reports/...)")
@@ -63,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     from server.study.report_data import study_report
     from server.virtual.pool import TrialPool, progress_bar
     from server.virtual.power import power
-    from server.virtual.study import RESPONSE_MODELS, plan_specs, run_virtual_study
+    from server.virtual.study import plan_specs, run_virtual_study
 
     if not 1 <= args.replicates <= 1000:
         print(f"hallway virtual-study: error: replicates must be in [1, 1000], got {args.replicates}", file=sys.stderr)
@@ -128,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
         "trials": len(study.results),
         "frames_recorded": study.frames_recorded,
         "response_model": args.response_model,
+        "answers_stored": study.answers_stored,
         "cells": cell_summary(study.results),
         "report": str(paths["html"]),
     }

@@ -30,13 +30,10 @@ from server.study.studies import create_study
 from server.study.virtual import virtual_definition
 from server.virtual.evaluate import TrialSpec
 from server.virtual.pool import TrialPool
+from server.virtual.response_models import RESPONSE_MODELS
 from server.virtual.responses import Experience, PaperOrdinal, Respondent, answer_due_questionnaires
 
 ACTOR = "virtual-study"
-RESPONSE_MODELS = ("skip", PaperOrdinal.name)
-"""Declared response models for questionnaires: "skip" leaves every questionnaire unanswered (skipped);
-"paper-ordinal" answers them from the model calibrated to the paper's subjective results
-(``server.virtual.responses``, docs/virtual.md)."""
 DISTRACTED_LEVELS = ("distraction", "distracted")
 
 

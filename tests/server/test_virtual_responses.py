@@ -192,6 +192,19 @@ def test_a_contact_lowers_competence_and_raises_discomfort():
     assert not Experience.of_trial("SM", {"min_separation": 0.80}).contact
 
 
+def test_the_command_line_lists_every_declared_response_model(capsys):
+    from server.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["virtual-study", "--help"])
+    shown = " ".join(capsys.readouterr().out.split())
+    for name in RESPONSE_MODELS:
+        assert f"{name}: " in shown
+    with pytest.raises(SystemExit):
+        main(["virtual-study", "study1", "--participants", "1", "--response-model", "likert"])
+    assert "invalid choice: 'likert'" in capsys.readouterr().err
+
+
 class InProcessPool:
     """The simulated trials in this process (the virtual study asks a pool for ``map`` only)."""
 
@@ -200,7 +213,7 @@ class InProcessPool:
 
 
 def test_a_small_virtual_study_answers_through_the_tablet_path_and_its_report_analyses_them(tmp_path):
-    assert RESPONSE_MODELS == ("skip", "paper-ordinal")
+    assert PaperOrdinal.name in RESPONSE_MODELS and "skip" in RESPONSE_MODELS
     engine = db.open_database(f"sqlite:///{tmp_path / 'v.sqlite3'}")
     definition = presets.STUDY_1.model_copy(
         update={"conditions": [c for c in presets.STUDY_1.conditions if c.code in ("SM", "GL")]}
