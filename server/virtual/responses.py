@@ -175,41 +175,35 @@ class Construct:
         return mean
 
 
+_NODES, _WEIGHTS = np.polynomial.hermite_e.hermegauss(48)
+_WEIGHTS = _WEIGHTS / _WEIGHTS.sum()
+_NODES2, _WEIGHTS2 = np.polynomial.hermite_e.hermegauss(24)
+_WEIGHTS2 = _WEIGHTS2 / _WEIGHTS2.sum()
+
+
+def expected_answer(location: float, sd: float, low: int, high: int, tau: float = ITEM_NOISE) -> float:
+    """E[Y] of the cumulative-logit item at latent ``location`` with a N(0, sd²) random effect."""
+    eta = location + sd * _NODES
+    cuts = np.arange(low, high) + 0.5
+    below = 1.0 / (1.0 + np.exp(-np.clip((cuts[:, None] - eta[None, :]) / tau, -60, 60)))
+    return float(np.dot(high - below.sum(axis=0), _WEIGHTS))
+
+
+@cache
+def latent_location(target: float, sd: float, low: int, high: int, tau: float = ITEM_NOISE) -> float:
+    """The location whose expected answer is ``target`` (bisection; the expectation rises with it)."""
+    if not low < target < high:
+        raise ValueError(f"target must lie strictly inside ({low}, {high}), got {target}")
+    lo, hi = low - 10 * (sd + tau) - 5, high + 10 * (sd + tau) + 5
+    for _ in range(100):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if expected_answer(mid, sd, low, high, tau) < target else (lo, mid)
+    return (lo + hi) / 2
+
+
 def _mean(values) -> float:
     values = list(values)
     return sum(values) / len(values)
-
-
-def _six_item_noise() -> float:
-    """Residual variance a six-item mean gets from item noise and rounding alone."""
-    return (ITEM_NOISE**2 * math.pi**2 / 3 + 1 / 12) / 6
-
-
-def _rosas_family(scale: str) -> Family:
-    half = _mean((hi - lo) / 2 for lo, hi in PAPER[f"{scale}_ci"].values())
-    none, distracted = PAPER["residual_variance"][scale]
-    sd_u = math.sqrt(PAPER["participants"] * (half / Z95) ** 2 - none)
-    return Family(sd_u, math.sqrt(none - _six_item_noise()), math.sqrt(distracted - _six_item_noise()))
-
-
-def _narrower(family: Family, ratio: float) -> Family:
-    """``family``'s spreads on a scale ``ratio`` as wide (its no-distraction trial SD at both levels)."""
-    return Family(ratio * family.sd_participant, ratio * family.sd_trial, ratio * family.sd_trial)
-
-
-def _families() -> dict[str, Family]:
-    competence, discomfort = _rosas_family("competence"), _rosas_family("discomfort")
-    share = discomfort.sd_participant**2 / (discomfort.sd_participant**2 + discomfort.sd_trial**2 + _six_item_noise())
-    mean, half = PAPER["mental_demand"]["none"]
-    total = (half / Z95) ** 2 * PAPER["mental_demand_trials"]
-    trial = math.sqrt(max(total * (1 - share) - ITEM_NOISE**2 * math.pi**2 / 3 - 1 / 12, 0.0))
-    return {
-        "competence": competence,
-        "discomfort": discomfort,
-        "collision_risk": _narrower(discomfort, 6 / 8),
-        "legibility": _narrower(competence, 6 / 8),
-        "workload": Family(math.sqrt(total * share), trial, trial),
-    }
 
 
 def strain_index() -> dict[str, float]:
@@ -248,8 +242,89 @@ def _constructs() -> dict[str, Construct]:
     }
 
 
-FAMILIES = _families()
 CONSTRUCTS = _constructs()
+
+
+def answer_moments(
+    location: float, sd_participant: float, sd_trial: float, low: int, high: int, *, items: int = 1
+) -> tuple[float, float, float, float]:
+    """The answered mean of ``items`` items of one family, its participant variance, and its residual
+    variance split into the trial shock's and the items' own parts (2-D Gauss-Hermite over u and v)."""
+    eta = location + sd_participant * _NODES2[:, None] + sd_trial * _NODES2[None, :]
+    cuts = np.arange(low, high) + 0.5
+    below = 1.0 / (1.0 + np.exp(-np.clip((cuts[:, None, None] - eta[None]) / ITEM_NOISE, -60, 60)))
+    below = np.concatenate([np.zeros((1, *eta.shape)), below, np.ones((1, *eta.shape))])
+    p = np.diff(below, axis=0)
+    y = np.arange(low, high + 1, dtype=float)[:, None, None]
+    answer = (p * y).sum(axis=0)
+    item_var = (p * y**2).sum(axis=0) - answer**2
+    per_participant = answer @ _WEIGHTS2
+    mean = float(per_participant @ _WEIGHTS2)
+    var_participant = float((per_participant - mean) ** 2 @ _WEIGHTS2)
+    var_trial = float(((answer - per_participant[:, None]) ** 2 @ _WEIGHTS2) @ _WEIGHTS2)
+    var_items = float((item_var @ _WEIGHTS2) @ _WEIGHTS2) / items
+    return mean, var_participant, var_trial, var_items
+
+
+def _solve_spreads(c: Construct, level: float, var_p: float, var_r: float, items: int, sd_p: float | None = None):
+    """Latent SDs (participant, trial) whose *answered* variances at ``level`` are ``var_p`` and ``var_r``
+    (``sd_p`` given: only the trial SD is solved); fixed-point iteration on the variance ratios."""
+    su = math.sqrt(var_p) if sd_p is None else sd_p
+    sv = math.sqrt(var_r)
+    for _ in range(200):
+        location = latent_location(round(level, 9), round(math.hypot(su, sv), 9), c.low, c.high)
+        _, p, t, noise = answer_moments(location, su, sv, c.low, c.high, items=items)
+        step_u = math.sqrt(var_p / p) if sd_p is None else 1.0
+        step_v = math.sqrt(max(var_r - noise, 1e-4) / max(t, 1e-6))
+        su, sv = su * step_u, sv * step_v
+        if abs(step_u - 1) < 1e-7 and abs(step_v - 1) < 1e-7:
+            break
+    if (sd_p is None and abs(p - var_p) > 0.01 * var_p) or abs(t + noise - var_r) > 0.02 * var_r:
+        raise ValueError(f"{c.family}: no latent spreads give the variances {var_p:.3f}, {var_r:.3f}")
+    return su, sv
+
+
+def _rosas_family(scale: str) -> Family:
+    """Participant variance from the EMM CI half-width (45 (halfwidth / 1.96)² - residual), residual
+    variances as the paper reports them, solved for the six-item subscale score."""
+    c = CONSTRUCTS[scale]
+    half = _mean((hi - lo) / 2 for lo, hi in PAPER[f"{scale}_ci"].values())
+    none, distracted = PAPER["residual_variance"][scale]
+    var_p = PAPER["participants"] * (half / Z95) ** 2 - none
+    su, sv = _solve_spreads(c, c.grand, var_p, none, 6)
+    _, sv_distracted = _solve_spreads(c, c.target(None, True), var_p, distracted, 6, sd_p=su)
+    return Family(su, sv, sv_distracted)
+
+
+def _workload_family() -> Family:
+    """Mental demand: the 135 trials' variance from its CI half-width, split in Discomfort's proportion
+    of participant to residual variance (the paper gives no split for it)."""
+    c = CONSTRUCTS["mental_demand"]
+    (level, half), trials = PAPER["mental_demand"]["none"], PAPER["mental_demand_trials"]
+    total = (half / Z95) ** 2 * trials
+    disc_half = _mean((hi - lo) / 2 for lo, hi in PAPER["discomfort_ci"].values())
+    share = 1 - PAPER["residual_variance"]["discomfort"][0] / (PAPER["participants"] * (disc_half / Z95) ** 2)
+    su, sv = _solve_spreads(c, level, total * share, total * (1 - share), 1)
+    return Family(su, sv, sv)
+
+
+def _narrower(family: Family, ratio: float) -> Family:
+    """``family``'s latent spreads on a scale ``ratio`` as wide (its no-distraction trial SD at both levels)."""
+    return Family(ratio * family.sd_participant, ratio * family.sd_trial, ratio * family.sd_trial)
+
+
+def _families() -> dict[str, Family]:
+    competence, discomfort = _rosas_family("competence"), _rosas_family("discomfort")
+    return {
+        "competence": competence,
+        "discomfort": discomfort,
+        "collision_risk": _narrower(discomfort, 6 / 8),
+        "legibility": _narrower(competence, 6 / 8),
+        "workload": _workload_family(),
+    }
+
+
+FAMILIES = _families()
 
 _ROSAS_COMPETENCE = ("capable", "responsive", "interactive", "reliable", "competent", "knowledgeable")
 _ROSAS_DISCOMFORT = ("scary", "strange", "awkward", "dangerous", "awful", "aggressive")
@@ -267,29 +342,6 @@ MODELLED: dict[tuple[str, int], dict[str, str]] = {
     },
     ("demographics", 1): {"age": "cohort", "gender": "cohort", "robotics_familiarity": "cohort"},
 }
-
-_NODES, _WEIGHTS = np.polynomial.hermite_e.hermegauss(48)
-_WEIGHTS = _WEIGHTS / _WEIGHTS.sum()
-
-
-def expected_answer(location: float, sd: float, low: int, high: int, tau: float = ITEM_NOISE) -> float:
-    """E[Y] of the cumulative-logit item at latent ``location`` with a N(0, sd²) random effect."""
-    eta = location + sd * _NODES
-    cuts = np.arange(low, high) + 0.5
-    below = 1.0 / (1.0 + np.exp(-np.clip((cuts[:, None] - eta[None, :]) / tau, -60, 60)))
-    return float(np.dot(high - below.sum(axis=0), _WEIGHTS))
-
-
-@cache
-def latent_location(target: float, sd: float, low: int, high: int, tau: float = ITEM_NOISE) -> float:
-    """The location whose expected answer is ``target`` (bisection; the expectation rises with it)."""
-    if not low < target < high:
-        raise ValueError(f"target must lie strictly inside ({low}, {high}), got {target}")
-    lo, hi = low - 10 * (sd + tau) - 5, high + 10 * (sd + tau) + 5
-    for _ in range(100):
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if expected_answer(mid, sd, low, high, tau) < target else (lo, mid)
-    return (lo + hi) / 2
 
 
 @dataclass(frozen=True)
