@@ -1,71 +1,31 @@
 """The declared questionnaire response model "paper-ordinal": simulated participants answer every item due.
 
-A virtual study's participants answer through the tablet's own path (show the page, save each
-instrument's page, submit the step: ``server.study.views``), so every answer passes the same validation
-and lands in the same tables as a real participant's. What they answer is a stated generative model,
-calibrated to the seed paper's reported subjective results:
+They answer through the tablet's own path (show the page, save each instrument's page, submit the step:
+``server.study.views``), so every answer passes the same validation and lands in the same tables as a
+real participant's. The answers come from a stated generative model calibrated to the seed paper's
+subjective results (docs/virtual.md, "The paper-ordinal response model", has every number and its source):
 
-**Ordinal items** (``scale`` / ``integer``): a mixed-effects cumulative-logit model with unit-spaced
-thresholds. For item *i* of construct *c* asked after a trial with strategy *a*::
+**Ordinal items**: a mixed-effects cumulative-logit model with unit-spaced thresholds. For an item of
+construct *c* (``CONSTRUCTS``) asked after a trial with strategy *a*::
 
     y* = theta[c, a, distracted] + u[p, family] + v[p, trial, family] + contact * shift[c] + tau * L
     Y  = clip(floor(y* + 1/2), min, max)      i.e.  P(Y <= k) = logistic((k + 1/2 - eta) / tau)
 
-``u ~ N(0, sd_participant²)`` is the participant's intercept (drawn once), ``v ~ N(0, sd_trial²)`` the
-trial's shock shared by one family's items (e.g. the six RoSAS competence items), ``L`` standard
-logistic item noise with ``tau`` = :data:`ITEM_NOISE` scale points. ``theta`` is solved (Gauss-Hermite
-over ``u + v``) so the *expected* answer, marginal over participants, equals the target mean below.
+``u`` is the participant's intercept (drawn once), ``v`` the trial's shock shared by one family's items
+(e.g. the six RoSAS Competence items), ``L`` standard logistic item noise, ``tau`` = :data:`ITEM_NOISE`.
+``theta`` is solved so the expected answer, marginal over participants, is the paper's mean
+(:func:`latent_location`); the family SDs so the answered participant and residual variances are the
+paper's (:func:`answer_moments`). The model reads one thing of the trial: whether ``min_separation`` fell
+to the combined radius (a contact, :data:`CONTACT_SHIFT`).
 
-**Targets** (``CONSTRUCTS``; numbers in :data:`PAPER`):
+**Other items**: demographics from the paper's cohort descriptions; a choice with a ``key`` (quiz,
+comprehension or attention check) correct with probability :data:`P_CORRECT`; optional free text blank,
+required free text :data:`DECLARED_TEXT`; items of an instrument (id, version) not in :data:`MODELLED`
+uniform over their allowed answers (:data:`FALLBACK`). The schema has no reverse-keyed flag: each
+modelled item's target is in its own direction.
 
-- RoSAS Competence / Discomfort items: the paper's Study 1 EMMs per strategy (Table "Estimated means
-  (EMMs, 95 % CI) of RoSAS Competence and Discomfort"). The paper reports the subscale only: every item
-  of a subscale gets its subscale's target.
-- L1 (collision risk), NASA-TLX Mental, Physical, Frustration: the paper gives their per-strategy EMMs
-  only as a figure, with significant contrasts (L1: NL, GL, PL above SM; GL, PL above DPL; Mental and
-  Frustration: NL above DPL; Mental, Physical, Frustration: GL above DPL and SM). Their strategy effect is
-  the *strain index* S[a] = (Discomfort[a] - mean) - (Competence[a] - mean) from the RoSAS table, which
-  orders GL > PL > NL > SM > DPL and so agrees with every one of those contrasts, scaled from RoSAS
-  points by scale width (L1: 6/8, TLX: 20/8).
-- Levels: NASA-TLX items are centred so that the mean over DPL, SM, NL of Mental demand is 4.14, the
-  paper's no-distraction mental demand (Study 2 "Analysis": its no-distraction cohort is Study 1's on
-  those three strategies); the other TLX items, whose levels the paper does not report, take the same
-  level. L1 sits at the relative position of mean Discomfort on its scale, L2 at that of mean Competence.
-- No strategy effect (the paper found none): L2, TLX Temporal, Performance, Effort.
-- Distracted participants (Study 2's distraction level): strategy effects are multiplied by
-  :data:`DISTRACTED_EFFECT` (declared, not a paper number: the paper finds no subjective differences
-  under distraction and no significant interaction, and reports no per-strategy numbers), Mental demand
-  is shifted so its DPL/SM/NL mean is 8.58 (Study 2 "Analysis"), and the RoSAS trial shocks shrink to the
-  paper's lower residual variances under distraction (Study 2 "Exploratory Analysis").
-- A strategy the paper did not run gets the mean over the paper's five (no effect); an end-of-session
-  instrument (no trial) likewise.
-
-**Spreads**: RoSAS participant SDs from the EMM CI widths (N = 45: ``sd_u² = 45 (halfwidth / 1.96)² -
-residual``) and trial SDs from the paper's residual variances (1.24, 0.71; less the item-noise share of a
-six-item mean). TLX: total within-cell SD 3.56 from the mental demand CI (0.60 half-width, 135 trials),
-split between participant and trial in Discomfort's proportion. L1 / L2: Discomfort's / Competence's SDs
-times 6/8. Only the means are calibrated; floors and ceilings make the answered SDs smaller than these.
-
-**Experience** (what the model reads of the trial ``run_trial`` returned): only ``min_separation``. A
-trial in which the person came within the robot's and person's combined radius
-(``controller.PAPER_HALLWAY.combined_radius``, 0.45 m) counts as a contact, which the paper's
-participants did not report; it shifts Competence and L2 down and Discomfort, L1, Mental, Physical and
-Frustration up by :data:`CONTACT_SHIFT` of the scale's width (declared).
-
-**Other items.** Demographics: age, gender and robotics familiarity drawn from the paper's cohort
-descriptions (Study 1 for everyone not distracted, Study 2 for the distraction cohort). A choice item with
-a ``key`` (a quiz, a comprehension or attention check) is answered correctly with probability
-:data:`P_CORRECT` = 0.911^(1/9) (91.1 % of Study 2's participants answered all nine of the listening task's
-questions correctly), otherwise with one of the wrong choices at random. Optional free text is left blank;
-required free text gets :data:`DECLARED_TEXT`. The instrument schema has no reverse-keyed flag: each
-modelled item has its target in its own direction (Discomfort items have Discomfort's means; TLX
-Performance runs 1 = perfect to 21 = failure and has no strategy effect). An item of an instrument
-(id, version) the model does not know is answered **uniformly** over its allowed answers (same rules for
-keys and text).
-
-**Seeded**: a participant's draws come from ``SeedSequence([seed, STREAM, participant index])`` and each
-instrument's from the same plus the step and instrument names, so the same seed gives the same answers
-whatever order the pages are shown in.
+**Seeded**: a participant's draws come from ``SeedSequence([STREAM, seed, participant index])``, each
+page's from the same plus the step and instrument, so one seed gives the same answers in any page order.
 """
 
 from __future__ import annotations
@@ -115,7 +75,8 @@ PAPER = {
     # Study 2 "Analysis": mental demand (mean, 95 % CI half-width) without / with distraction, on DPL, SM, NL.
     "mental_demand": {"none": (4.14, 0.60), "distraction": (8.58, 0.72)},
     "mental_demand_trials": 135,
-    # Study 2 "Analysis": 91.1 % of participants answered the listening task perfectly (3 passages x 3 questions).
+    # Study 2 "Analysis": 91.1 % of participants scored perfectly on the listening task; the paper does not
+    # say how many questions: this project's three passages have three each.
     "quiz_perfect": 0.911,
     "quiz_questions": 9,
     # Study 1 / Study 2 "Analysis": the cohorts.
@@ -140,6 +101,8 @@ DECLARED_TEXT = "(virtual participant: no free-text answer)"
 FALLBACK = "uniform"
 """Items of instruments the model does not know: uniform over the allowed answers."""
 P_CORRECT = PAPER["quiz_perfect"] ** (1.0 / PAPER["quiz_questions"])
+"""0.911 ** (1/9): 91.1 % of Study 2's participants answered every question of the listening task, taken
+as the nine questions of this project's three passages (``distraction_quiz_a``-``c``)."""
 Z95 = 1.959964
 
 
