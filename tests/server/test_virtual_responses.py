@@ -130,6 +130,13 @@ def test_the_same_seed_gives_the_same_answers_and_another_seed_other_answers():
 
     assert panel(4) == panel(4)
     assert panel(4) != panel(5)
+    tlx, seen = get_instrument("nasa_tlx", 1), Experience("GL")
+    first = PaperOrdinal(4).respondent(3, distracted=False)
+    rosas_first = first.answers(rosas, step="post_trial_2", experience=seen)
+    tlx_second = first.answers(tlx, step="post_trial_2", experience=seen)
+    other = PaperOrdinal(4).respondent(3, distracted=False)
+    assert other.answers(tlx, step="post_trial_2", experience=seen) == tlx_second, "pages in any order"
+    assert other.answers(rosas, step="post_trial_2", experience=seen) == rosas_first == panel(4)[3]
     with pytest.raises(ValueError, match="seed must be a non-negative integer"):
         PaperOrdinal(-1)
 
