@@ -111,6 +111,7 @@ class Person:
         self.commits: list[Commit] = []
         self.first_lateral_move: list[float | None] = []  # per encounter, s after setting off
         self._go_time: float | None = None
+        self._watching = False
         self._ready_time = 0.0
         self._depart_time = 0.0
         self._dwell_until = 0.0
@@ -161,6 +162,9 @@ class Person:
         """The gong: latched until the person is back at a station and has placed its sticker."""
         if self._go_time is None:
             self._go_time = t
+            if self.mode != "walking":  # the next encounter begins: watch the robot while getting going
+                self._reset_encounter()
+                self._watching = True
 
     def _reset_encounter(self) -> None:
         self._lane: str | None = None
@@ -187,6 +191,9 @@ class Person:
             self._depart(t)
             events.append(Event(t, "pedestrian_depart", {"human": self.id, "encounter": self.encounter}))
         if self.mode != "walking":
+            if self.mode == "waiting" and self._watching and t >= self._next_perception:
+                self._next_perception = t + PERCEPTION_PERIOD
+                self._observe(t)  # sizing the robot up before setting off; the decision waits for the first step
             self._brake(dt)
             return events
         if t >= self._next_perception:
@@ -213,7 +220,9 @@ class Person:
         self._go_time = None
         self._depart_time = t
         self.encounter += 1
-        self._reset_encounter()
+        if not self._watching:
+            self._reset_encounter()
+        self._watching = False
         self.first_lateral_move.append(None)
         self._next_perception = t
         self._glance_start, self._glance_end = t, t + self.params.glance_duration  # a glance when setting off
@@ -273,6 +282,26 @@ class Person:
 
     def _perceive(self, t: float) -> Commit | None:
         p = self.params
+        meeting = self._observe(t)
+        if meeting is None:
+            return None
+        tau, mpd, _ = meeting
+        pr = self._p_right
+        if self._lane is None:
+            if self._looked >= _MIN_LOOK and max(pr, 1.0 - pr) >= p.commit_confidence:
+                return self._commit(t, robot_on_my_right=pr >= 0.5, forced=False)
+            if tau < p.urgency_time and mpd < p.comfort_mpd:
+                return self._commit(t, robot_on_my_right=pr >= 0.5, forced=True)
+            return None
+        robot_on_my_right = self._robot_on_my_right
+        p_other = 1.0 - pr if robot_on_my_right else pr
+        if p_other >= 0.5 + 0.5 * p.commit_confidence:
+            return self._commit(t, robot_on_my_right=not robot_on_my_right, forced=False, switched=True)
+        return None
+
+    def _observe(self, t: float) -> tuple[float, float, float] | None:
+        """Look (when attending) and update the side belief; the predicted meeting, or None once passed."""
+        p = self.params
         ahead = (self._robot_now_y() - self.y) * self.direction
         if self._passed or ahead < -self.hallway.combined_radius:
             self._passed = True
@@ -286,7 +315,7 @@ class Person:
         meeting = self._meeting(t)
         if meeting is None:
             return None
-        tau, mpd, lateral = meeting
+        _, _, lateral = meeting
         # Forgetting: the robot may change sides at rate side_hazard.
         h = min(0.5, p.side_hazard * PERCEPTION_PERIOD)
         self._p_right = self._p_right * (1.0 - h) + (1.0 - self._p_right) * h
@@ -294,18 +323,7 @@ class Person:
             evidence = 2.0 * (lateral / p.evidence_scale) * PERCEPTION_PERIOD / p.attention
             logit = math.log(self._p_right / (1.0 - self._p_right)) + evidence
             self._p_right = 1.0 / (1.0 + math.exp(-max(-30.0, min(30.0, logit))))
-        pr = self._p_right
-        if self._lane is None:
-            if self._looked >= _MIN_LOOK and max(pr, 1.0 - pr) >= p.commit_confidence:
-                return self._commit(t, robot_on_my_right=pr >= 0.5, forced=False)
-            if tau < p.urgency_time and mpd < p.comfort_mpd:
-                return self._commit(t, robot_on_my_right=pr >= 0.5, forced=True)
-            return None
-        robot_on_my_right = self._robot_on_my_right
-        p_other = 1.0 - pr if robot_on_my_right else pr
-        if p_other >= 0.5 + 0.5 * p.commit_confidence:
-            return self._commit(t, robot_on_my_right=not robot_on_my_right, forced=False, switched=True)
-        return None
+        return meeting
 
     def _robot_now_y(self) -> float:
         return self._history[-1].y

@@ -25,7 +25,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--ray-address", default=None, help="join an existing Ray cluster instead of a local Ray")
     p.add_argument("--seed", type=int, default=0, help="seeds the participant panel and the sampler")
     p.add_argument("--preset-dir", type=Path, default=PRESET_DIR, help="where population presets live")
+    p.add_argument(
+        "--base",
+        default=None,
+        help="where the search starts and what it leaves alone: a preset version (v3) or a population JSON file "
+        "(default: the newest preset)",
+    )
     p.set_defaults(handler=run)
+
+
+def base_population(base: str | None, preset_dir: Path):
+    """The population a search starts from: a stored version, a population JSON file, or the newest preset."""
+    from controller import Population, load_population
+
+    if base is None or not base.endswith(".json"):
+        return load_population(base, preset_dir)
+    path = Path(base)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"base must be a preset version or a population JSON file, got {base!r}: {exc}") from exc
+    return Population.from_dict(data.get("population", data))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -51,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         check_settings(budget=args.budget, participants=args.participants, traversals=args.traversals)
+        base = base_population(args.base, args.preset_dir)
         with TrialPool(workers=args.workers, address=args.ray_address) as pool:
             result = calibrate(
                 pool,
@@ -59,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
                 traversals=args.traversals,
                 strategies=strategies,
                 seed=args.seed,
+                base=base,
                 on_batch=show,
             )
     except ValueError as exc:
@@ -66,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     settings = {k: getattr(args, k) for k in ("budget", "participants", "traversals", "seed", "workers")}
     settings["strategies"] = strategies
+    settings["base"] = args.base or base.version
     report = result.report(settings)
     path = save_population(result.population, report, args.preset_dir)
     plot = history_plot(result.history, path.with_suffix(".history.png"))

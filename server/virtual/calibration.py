@@ -34,7 +34,7 @@ SPACE: dict[str, tuple[float, float, bool]] = {
     "speed": (0.9, 1.4, False),
     "reaction_delay": (0.1, 1.2, False),
     "max_lateral_speed": (0.2, 1.0, False),
-    "sway": (0.0, 0.05, False),
+    "sway": (0.0, 0.06, False),
     "robot_lag": (0.0, 0.5, False),
 }
 """Searched: name -> (low, high, log scale), inside each documented range. All are population medians except

@@ -77,6 +77,16 @@ def test_distraction_delays_the_first_lateral_move():
     assert np.mean(distracted) > np.mean(attentive) + 0.3, (attentive, distracted)
 
 
+def test_the_person_sizes_the_robot_up_while_getting_going_and_can_decide_at_the_first_step():
+    slow_start = {**QUIET, "reaction_delay": 1.0}
+    person, _ = encounter(PersonParams(**slow_start), scripted(0.5))
+    first = person.commits[0]
+    assert first.lane == "left" and not first.forced
+    assert first.since_depart == pytest.approx(0.0, abs=0.06), "watched during the reaction time"
+    centred, _ = encounter(PersonParams(**slow_start), scripted(0.0))
+    assert centred.commits[0].since_depart > 0.5, "watching a centred robot gives nothing to decide on"
+
+
 def test_the_tracked_trunk_sways_once_per_stride_about_the_walking_line():
     params = PersonParams(**QUIET, sway=0.03, stride_length=1.2)
     person = Person(params, rng=np.random.default_rng(0))

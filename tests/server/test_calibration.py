@@ -89,3 +89,19 @@ def test_the_fitted_robot_lag_travels_with_the_population_into_every_simulated_t
     assert {s.actuation_lag for s in specs} == {0.25}
     with pytest.raises(ValueError, match="robot_lag"):
         replace(stored, robot_lag=0.9)
+
+
+def test_a_search_starts_from_a_named_preset_or_population_file_and_refuses_anything_else(tmp_path):
+    from controller.people.population import Population, save_population
+    from server.cli.calibrate import base_population
+
+    save_population(Population().with_median(comfort_mpd=0.7), {"note": "test"}, tmp_path)
+    assert base_population("v1", tmp_path).median["comfort_mpd"] == 0.7
+    assert base_population(None, tmp_path).version == "v1"
+    loose = tmp_path / "start.json"
+    loose.write_text(json.dumps(Population(robot_lag=0.2).to_dict()))
+    assert base_population(str(loose), tmp_path).robot_lag == 0.2
+    with pytest.raises(ValueError, match="base must be"):
+        base_population(str(tmp_path / "missing.json"), tmp_path)
+    with pytest.raises(ValueError, match="population must be one of"):
+        base_population("v9", tmp_path)
