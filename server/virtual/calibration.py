@@ -34,6 +34,7 @@ SPACE: dict[str, tuple[float, float, bool]] = {
     "speed": (0.9, 1.4, False),
     "reaction_delay": (0.1, 1.2, False),
     "max_lateral_speed": (0.2, 1.0, False),
+    "max_lateral_accel": (0.5, 3.0, False),
     "sway": (0.0, 0.06, False),
     "robot_lag": (0.0, 0.5, False),
 }
