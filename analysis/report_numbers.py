@@ -498,6 +498,7 @@ def study_section(study: dict, prep: _Prepared) -> dict:
         if factor_def
         else None,
         "level_source": _clean(study.get("level_source")) if factor_def else None,
+        "virtual": bool(study.get("virtual", False)),
     }
 
 
