@@ -61,6 +61,13 @@ class Settings(BaseSettings):
         validation_alias="HALLWAY_CONTROLLER_OVERRIDES",
         description="controller settings applied to every trial on top of its stored configuration",
     )
+    virtual_workers: int = Field(
+        default=2,
+        ge=0,
+        le=64,
+        validation_alias="HALLWAY_VIRTUAL_WORKERS",
+        description="local Ray CPUs of a virtual study started from the console; 0 turns them off on this server",
+    )
     heartbeat_s: float = Field(default=0.1, gt=0.0, le=1.0, validation_alias="HALLWAY_HEARTBEAT_S")
     server_lost_s: float = Field(
         default=2.0,
