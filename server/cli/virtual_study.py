@@ -8,10 +8,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
-from datetime import datetime, timezone
 from pathlib import Path
 
 STUDIES = {"study1": "STUDY_1", "study2": "STUDY_2"}
@@ -40,27 +38,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def cell_summary(results: list[dict]) -> dict:
-    """measure -> condition (per level) -> mean over trials."""
-    out: dict[str, dict[str, float | None]] = {}
-    for measure in ("conflict_resolution_time_s", "robot_responsibility"):
-        cells: dict[str, list[float]] = {}
-        for r in results:
-            key = r["condition"] if r.get("level") is None else f"{r['level']}:{r['condition']}"
-            if math.isfinite(r[measure]):
-                cells.setdefault(key, []).append(r[measure])
-        out[measure] = {k: round(sum(v) / len(v), 4) for k, v in sorted(cells.items())}
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
     os.environ.setdefault("MPLBACKEND", "Agg")
     import db
-    from analysis import write_report
-    from server.exports.naming import slug
     from server.settings import get_settings
     from server.study import presets
-    from server.study.report_data import study_report
+    from server.virtual import store
     from server.virtual.pool import TrialPool, progress_bar
     from server.virtual.power import power
     from server.virtual.study import RESPONSE_MODELS, plan_specs, run_virtual_study
@@ -72,10 +55,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"hallway virtual-study: error: response-model must be one of {list(RESPONSE_MODELS)}", file=sys.stderr)
         return 2
     definition = getattr(presets, STUDIES[args.study])
-    data_dir = Path(get_settings().data_dir) / "virtual"
-    data_dir.mkdir(parents=True, exist_ok=True)
-    url = args.database_url or f"sqlite:///{data_dir / 'virtual.sqlite3'}"
-    label = f"{args.participants} simulated, seed {args.seed}, {datetime.now(timezone.utc):%Y-%m-%d %H:%M:%S} UTC"
+    data_dir = get_settings().data_dir
+    url = args.database_url or store.database_url(data_dir)
+    label = store.run_label(args.participants, args.seed)
     engine = db.open_database(url)
     try:
         with TrialPool(workers=args.workers, address=args.ray_address) as pool:
@@ -110,27 +92,22 @@ def run(args: argparse.Namespace) -> int:
                         for s, row in zip(specs, rows, strict=True)
                     ]
                 )
-        with db.session_scope(engine) as session:
-            report = study_report(session, study.study_id, figures=not args.no_figures)
+        run = {
+            "source_study_id": None,
+            "source_study": args.study,
+            "database": url,
+            "seed": args.seed,
+            "traversals": args.traversals or definition.traversals_per_trial,
+            "response_model": args.response_model,
+            "population": args.population,
+        }
+        out = args.out or store.report_folder(data_dir, study.study_id, study.name)
+        summary = store.write_virtual_report(engine, study, out, figures=not args.no_figures, run=run)
     except ValueError as exc:
         print(f"hallway virtual-study: error: {exc}", file=sys.stderr)
         return 2
     finally:
         engine.dispose()
-    out = args.out or data_dir / "reports" / f"{study.study_id}-{slug(study.name)}"
-    paths = write_report(report, out)
-    summary = {
-        "virtual": True,
-        "study": study.name,
-        "study_id": study.study_id,
-        "database": url,
-        "participants": len(study.participants),
-        "trials": len(study.results),
-        "frames_recorded": study.frames_recorded,
-        "response_model": args.response_model,
-        "cells": cell_summary(study.results),
-        "report": str(paths["html"]),
-    }
     if args.replicates > 1:
         sweep = [int(n) for n in args.power_sweep.split(",") if n.strip()]
         summary["power"] = power(replicates, sweep=sweep, seed=args.seed)
