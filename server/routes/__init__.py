@@ -22,5 +22,6 @@ ROUTERS: tuple[str, ...] = (
     "server.routes.distraction_phone",
     "server.routes.dashboard",
     "server.routes.study_builder",
+    "server.routes.virtual_studies",
     "server.routes.pages",
 )
