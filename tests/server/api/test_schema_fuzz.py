@@ -31,7 +31,8 @@ BOUNDED = settings(max_examples=5, deadline=None, derandomize=True, suppress_hea
 
 @pytest.fixture(scope="module")
 def served(tmp_path_factory, api_template):  # noqa: F811
-    app = create_app(make_settings(tmp_path_factory.mktemp("fuzz"), api_template))
+    # No virtual study is started by a fuzzed POST: it would run a whole simulation in the background.
+    app = create_app(make_settings(tmp_path_factory.mktemp("fuzz"), api_template, virtual_workers=0))
     with serving(app) as address:
         yield app, f"http://{address}"
 
