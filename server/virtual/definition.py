@@ -64,7 +64,7 @@ def virtual_source(session: Session, study_id: int) -> VirtualSource:
     definition = definition.model_copy(update={"conditions": conditions})
     notes = ["no practice round: simulated participants start with the first trial"] if study.practice_trial else []
     if definition.instruments:
-        notes.append("questionnaires are handled by the response model (skip: every one is skipped, with the reason)")
+        notes.append("questionnaires are answered or skipped by the chosen response model (skip: each is skipped)")
     if drawn:
         notes.append(
             f"level {drawn['level']} of {drawn['factor']} comes from {drawn['study']} in the real study; "
