@@ -4,8 +4,9 @@ The work (a local Ray, the simulated trials' frames, the recording into the virt
 runs in a *child process* (a fresh interpreter), never in the server's own: there its Python work would hold the GIL and
 its millions of short-lived objects would trigger full garbage-collector passes, which stall the request
 loop and the controller supervisor's heartbeats. The child reports its phase and progress over a pipe;
-one thread per job relays them into the :class:`VirtualJob` the routes read. Stopping (the server shuts
-down) terminates the child, and Ray's processes go with it; a child whose server dies stops by itself.
+one thread per job relays them into the :class:`VirtualJob` the routes read. The child leads its own
+process group, which Ray's processes join: stopping (the server shuts down) ends that group, and a child
+whose server has died ends it by itself.
 
 Phases: ``starting`` (the child and its Ray), ``enrolling``, ``simulating`` (done/total trials),
 ``recording`` (trials stored through the recorder, done/total), ``report``, then ``done`` or ``failed``
@@ -14,6 +15,7 @@ Phases: ``starting`` (the child and its Ray), ``enrolling``, ``simulating`` (don
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import logging
 import os
@@ -255,6 +257,7 @@ def run_in_child(payload: dict[str, Any], report: Report, stopping: threading.Ev
             stdin=subprocess.PIPE,
             pass_fds=(write_fd,),
             env=env,
+            start_new_session=True,  # its own process group, which Ray's processes join: ended as one
         )
     finally:
         os.close(write_fd)
@@ -291,39 +294,36 @@ def _ended(child) -> str:
 
 
 def _end(child, *, wait: bool, grace: float = 5.0) -> None:
-    """Let the child finish (``wait``: it has sent its result), else terminate it, else kill it."""
+    """Let the child finish (``wait``: it has sent its result), else end its process group (the child and
+    Ray's processes): SIGTERM, then SIGKILL; whatever of Ray outlived the child goes too."""
     import subprocess
 
-    for step in ("wait", "terminate", "kill"):
-        if child.poll() is not None:
-            return
-        if step == "wait" and not wait:
-            continue
-        if step != "wait":
-            getattr(child, step)()  # SIGTERM: the child's handler shuts Ray down; SIGKILL: Ray goes with it
-        try:
+    if wait:
+        with contextlib.suppress(subprocess.TimeoutExpired):
             child.wait(grace)
-        except subprocess.TimeoutExpired:
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        if sig == signal.SIGTERM and child.poll() is not None:
             continue
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(child.pid, sig)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            child.wait(grace)
 
 
 def _die_with_parent(parent_pid: int) -> None:
-    """Ask Linux to send SIGTERM to this process when the server that started it dies."""
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
+    """End this process group (this process and Ray's) once the server that started it is gone."""
 
-            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent_pid:
-        os._exit(1)
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(1.0)
+        os.killpg(0, signal.SIGKILL)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
 def child_main(payload: dict[str, Any], sender) -> None:
     """The child process: run the job, send ("done", summary) or ("failed", error)."""
     _die_with_parent(payload["parent_pid"])
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     os.environ.setdefault("MPLBACKEND", "Agg")
     try:
         summary = run_job(payload, lambda *message: sender.send(message))
