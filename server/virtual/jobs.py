@@ -199,8 +199,9 @@ class VirtualJobs:
     def _report(self, job: VirtualJob) -> Report:
         def report(kind: str, *args: Any) -> None:
             with self._lock:
-                if kind == "phase" and args[0] in PHASES:
+                if kind == "phase" and args[0] in PHASES and args[0] != job.phase:
                     job.phase = args[0]
+                    log.info("virtual study %d (%s): %s", job.id, job.study_name, job.phase)
                     if job.phase == "recording":
                         job.done = 0
                 elif kind == "progress":
@@ -227,6 +228,7 @@ class VirtualJobs:
             for key, value in outcome.items():
                 setattr(job, key, value)
             job.finished_at = _now()
+        log.info("virtual study %d (%s): %s %s", job.id, job.study_name, job.phase, job.error or job.run)
 
     def stop(self, timeout: float = 15.0) -> None:
         """Stop the running job (its child and Ray end) and wait for its thread."""
