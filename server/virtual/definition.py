@@ -13,6 +13,7 @@ from __future__ import annotations
 import inspect
 from dataclasses import dataclass, field
 
+from pydantic import ValidationError
 from sqlmodel import Session
 
 from controller import make_controller
@@ -44,11 +45,15 @@ def virtual_source(session: Session, study_id: int) -> VirtualSource:
     study = get_study(session, study_id)
     if is_virtual(study):
         return VirtualSource(study.id, study.name, None, "this is itself a virtual study")
-    document = study_document(session, study)
-    document.pop("schema", None)
-    document.pop(DISTRACTION, None)
-    drawn = document.pop("level_source", None)
-    definition = StudyCreate.model_validate(document)
+    try:
+        document = study_document(session, study)
+        document.pop("schema", None)
+        document.pop(DISTRACTION, None)
+        drawn = document.pop("level_source", None)
+        definition = StudyCreate.model_validate(document)
+    except ValidationError as error:  # a study stored before a rule it now breaks
+        problems = "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in error.errors())
+        return VirtualSource(study.id, study.name, None, f"its stored definition no longer validates ({problems})")
     for condition in definition.conditions:
         extra = sorted(set(condition.preset) - set(SIMULATED_PRESET_KEYS))
         if extra:

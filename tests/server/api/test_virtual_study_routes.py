@@ -197,3 +197,17 @@ def test_a_virtual_runs_report_is_served_only_to_the_console(lab, console, tmp_p
     assert (
         lab.anonymous.get("/console/virtual-runs/3-virtual-study-1/report", follow_redirects=False).status_code == 303
     )
+
+
+def test_a_stored_study_that_no_longer_validates_is_not_simulated(lab, console, work):
+    from db.models import Study
+
+    with lab.services.session() as session:
+        study = session.get(Study, STUDY_1)
+        study.conditions = [study.conditions[0], study.conditions[0]]  # two conditions with one code
+        session.add(study)
+        session.commit()
+    panel = _status(console)
+    assert panel["supported"] is False and "no longer validates" in panel["reason"] and "distinct" in panel["reason"]
+    assert console.post(URL.format(STUDY_1), json={"participants": 1}).status_code == 409
+    assert work.payloads == []
