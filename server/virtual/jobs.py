@@ -43,6 +43,7 @@ WORKERS = 2
 PHASES = ("starting", "enrolling", "simulating", "recording", "report", "done", "failed")
 FINISHED = ("done", "failed")
 KEEP_JOBS = 20
+NICE = 10
 
 
 def response_models() -> tuple[str, ...]:
@@ -326,6 +327,7 @@ def _die_with_parent(parent_pid: int) -> None:
 def child_main(payload: dict[str, Any], sender) -> None:
     """The child process: run the job, send ("done", summary) or ("failed", error)."""
     _die_with_parent(payload["parent_pid"])
+    os.nice(NICE)  # Ray's processes inherit it: on a small machine the server and the robot come first
     os.environ.setdefault("MPLBACKEND", "Agg")
     try:
         summary = run_job(payload, lambda *message: sender.send(message))
