@@ -12,6 +12,8 @@ import os
 import sys
 from pathlib import Path
 
+from server.virtual.response_models import DESCRIPTIONS, RESPONSE_MODELS
+
 STUDIES = {"study1": "STUDY_1", "study2": "STUDY_2"}
 
 
@@ -30,7 +32,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=2, help="local Ray CPUs (default 2)")
     p.add_argument("--traversals", type=int, default=None, help="override the study's traversals per trial")
     p.add_argument("--population", default=None, help="population preset (default: the newest)")
-    p.add_argument("--response-model", default="skip", help="questionnaire response model (declared): skip")
+    p.add_argument(
+        "--response-model",
+        default="skip",
+        choices=RESPONSE_MODELS,
+        help="questionnaire response model, one of the declared (docs/virtual.md): "
+        + "; ".join(f"{name}: {DESCRIPTIONS[name]}" for name in RESPONSE_MODELS)
+        + " (default: skip)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--database-url", default=None, help="default: sqlite under <data dir>/virtual/")
     p.add_argument("--out", type=Path, default=None, help="report folder (default <data dir>/virtual/reports/...)")
@@ -46,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     from server.virtual import store
     from server.virtual.pool import TrialPool, progress_bar
     from server.virtual.power import power
-    from server.virtual.study import RESPONSE_MODELS, plan_specs, run_virtual_study
+    from server.virtual.study import plan_specs, run_virtual_study
 
     if not 1 <= args.replicates <= 1000:
         print(f"hallway virtual-study: error: replicates must be in [1, 1000], got {args.replicates}", file=sys.stderr)

@@ -79,6 +79,7 @@ def write_virtual_report(engine, study, out: Path, *, figures: bool = True, run:
         "participants": len(study.participants),
         "trials": len(study.results),
         "frames_recorded": study.frames_recorded,
+        "answers_stored": study.answers_stored,
         "cells": cell_summary(study.results),
         **run,
         "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),

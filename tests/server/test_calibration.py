@@ -72,3 +72,36 @@ def test_cell_means_leave_out_trials_without_a_measure():
 def test_bad_budget_is_refused_by_name(tmp_path, capsys):
     assert main(["calibrate", "--budget", "0", "--preset-dir", str(tmp_path), "--workers", "1"]) == 2
     assert "budget must be" in capsys.readouterr().err
+
+
+def test_the_fitted_robot_lag_travels_with_the_population_into_every_simulated_trial(tmp_path):
+    from dataclasses import replace
+
+    from controller.people.population import Population, load_population, save_population
+    from server.virtual.calibration import candidate, panel_specs
+
+    fitted = candidate(Population(), {"comfort_mpd": 0.8, "robot_lag": 0.25})
+    assert fitted.median["comfort_mpd"] == 0.8 and fitted.robot_lag == 0.25
+    save_population(fitted, {"note": "test"}, tmp_path)
+    stored = load_population("v1", tmp_path)
+    assert stored.robot_lag == 0.25
+    specs = panel_specs(stored, participants=2, strategies=("SM", "NL"), traversals=1, seed=0)
+    assert {s.actuation_lag for s in specs} == {0.25}
+    with pytest.raises(ValueError, match="robot_lag"):
+        replace(stored, robot_lag=0.9)
+
+
+def test_a_search_starts_from_a_named_preset_or_population_file_and_refuses_anything_else(tmp_path):
+    from controller.people.population import Population, save_population
+    from server.cli.calibrate import base_population
+
+    save_population(Population().with_median(comfort_mpd=0.7), {"note": "test"}, tmp_path)
+    assert base_population("v1", tmp_path).median["comfort_mpd"] == 0.7
+    assert base_population(None, tmp_path).version == "v1"
+    loose = tmp_path / "start.json"
+    loose.write_text(json.dumps(Population(robot_lag=0.2).to_dict()))
+    assert base_population(str(loose), tmp_path).robot_lag == 0.2
+    with pytest.raises(ValueError, match="base must be"):
+        base_population(str(tmp_path / "missing.json"), tmp_path)
+    with pytest.raises(ValueError, match="population must be one of"):
+        base_population("v9", tmp_path)
