@@ -25,6 +25,7 @@ from server.routes.deps import CurrentExperimenter, ServicesDep, SessionDep, ide
 from server.schemas import DbId
 from server.virtual import jobs, store
 from server.virtual.definition import virtual_source
+from server.virtual.response_models import DESCRIPTIONS
 
 KEY = "virtual_jobs"
 _LOCK = threading.Lock()
@@ -85,6 +86,7 @@ def virtual_study_status(
         "reason": source.reason or _off(services),
         "notes": source.notes,
         "response_models": list(jobs.response_models()),
+        "response_model_descriptions": dict(DESCRIPTIONS),
         "limits": {"participants": jobs.PARTICIPANTS, "traversals": jobs.TRAVERSALS, "seed": jobs.SEED},
         "defaults": {"participants": 6, "traversals": traversals, "seed": 0, "response_model": "skip"},
         "job": latest.as_dict() if latest else None,

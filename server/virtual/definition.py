@@ -21,6 +21,7 @@ from db.models import StudyCreate
 from server.study.studies import get_study
 from server.study.study_files import DISTRACTION, study_document
 from server.study.virtual import is_virtual
+from server.virtual.response_models import DESCRIPTIONS
 from server.virtual.study import DISTRACTED_LEVELS
 
 SIMULATED_PRESET_KEYS = ("strategy", "profile")
@@ -69,7 +70,10 @@ def virtual_source(session: Session, study_id: int) -> VirtualSource:
     definition = definition.model_copy(update={"conditions": conditions})
     notes = ["no practice round: simulated participants start with the first trial"] if study.practice_trial else []
     if definition.instruments:
-        notes.append("questionnaires are answered or skipped by the chosen response model (skip: each is skipped)")
+        notes.append(
+            "questionnaires are answered or skipped by the chosen response model: "
+            + "; ".join(f"{name}: {text}" for name, text in DESCRIPTIONS.items())
+        )
     if drawn:
         notes.append(
             f"level {drawn['level']} of {drawn['factor']} comes from {drawn['study']} in the real study; "

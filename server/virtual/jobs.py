@@ -47,10 +47,10 @@ NICE = 10
 
 
 def response_models() -> tuple[str, ...]:
-    """The declared questionnaire response models, read from the virtual study each time (it may add some)."""
-    from server.virtual import study
+    """The declared questionnaire response models (``server.virtual.response_models``), read each time."""
+    from server.virtual import response_models as declared
 
-    return tuple(study.RESPONSE_MODELS)
+    return tuple(declared.RESPONSE_MODELS)
 
 
 class VirtualStudyRequest(BaseModel):

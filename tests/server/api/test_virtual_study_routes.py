@@ -16,7 +16,7 @@ from server.security import CSRF_HEADER
 from server.study.presets import STUDY_1 as STUDY_1_DEFINITION
 from server.virtual import store
 from server.virtual.jobs import JobStoppedError, VirtualJobs
-from server.virtual.study import RESPONSE_MODELS
+from server.virtual.response_models import RESPONSE_MODELS
 from tests.server.api.conftest import STUDY_1, STUDY_2, make_settings, run_lab, wait_for
 
 URL = "/api/studies/{}/virtual-study"

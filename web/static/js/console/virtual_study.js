@@ -35,7 +35,8 @@ function fill(panel) {
     f[name].max = panel.limits[name][1];
     f[name].value = start[name] ?? "";
   }
-  f.response_model.replaceChildren(...panel.response_models.map((m) => el("option", { value: m }, m)));
+  const describe = panel.response_model_descriptions || {};
+  f.response_model.replaceChildren(...panel.response_models.map((m) => el("option", { value: m, title: describe[m] }, m)));
   f.response_model.value = start.response_model;
   filled = true;
 }
