@@ -37,6 +37,7 @@ RUN_FIELDS = (
     "seed",
     "traversals",
     "response_model",
+    "answers_stored",
     "finished_at",
     "started_by",
 )

@@ -81,7 +81,7 @@ function render(panel) {
     el("td", {}, run.trials),
     el("td", {}, run.traversals ?? "–"),
     el("td", {}, run.seed ?? "–"),
-    el("td", {}, run.response_model ?? "–"),
+    el("td", {}, `${run.response_model ?? "–"}${run.answers_stored ? ` (${run.answers_stored} answers)` : ""}`),
     el("td", {}, run.started_by ?? "–"),
     el("td", {}, ...reportLinks(run.run)))) : [el("tr", {}, el("td", { colspan: 8, class: "muted" }, "none yet"))]));
   return running;
