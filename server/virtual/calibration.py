@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from controller import Population, load_population
+from controller import PAPER_HALLWAY, Population, load_population
 from server.virtual.evaluate import CRT, R_ROBOT, TrialSpec
 from server.virtual.pool import TrialPool
 from server.virtual.targets import STUDY1, WALKING_SPEED
@@ -43,6 +43,9 @@ SPACE: dict[str, tuple[float, float, bool]] = {
 
 MISSING_PENALTY = 25.0  # a cell without a finite simulated mean counts as 5 CI half-widths off
 SPEED_SD = 0.02
+CONTACT_PENALTY = 400.0
+"""Loss per unit share of simulated trials in which the person touched the robot (separation at or under the
+combined radius): people who walk into the robot are not the paper's people, however well the means fit."""
 
 
 def candidate(base: Population, values: Mapping[str, float]) -> Population:
@@ -80,6 +83,8 @@ def cell_means(results: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, floa
             out[measure][s] = float(np.mean(values)) if values else math.nan
     speeds = [r["walking_speed"] for r in results if math.isfinite(r["walking_speed"])]
     out["walking_speed"] = {"all": float(np.mean(speeds)) if speeds else math.nan}
+    touched = [r["min_separation"] <= PAPER_HALLWAY.combined_radius for r in results if "min_separation" in r]
+    out["contact"] = {"share": float(np.mean(touched)) if touched else 0.0}
     return out
 
 
@@ -94,6 +99,7 @@ def loss(means: Mapping[str, Mapping[str, float]]) -> float:
             total += MISSING_PENALTY if not math.isfinite(sim) else ((sim - mean) / half) ** 2
     speed = means["walking_speed"]["all"]
     total += MISSING_PENALTY if not math.isfinite(speed) else ((speed - WALKING_SPEED["attentive"]) / SPEED_SD) ** 2
+    total += CONTACT_PENALTY * means.get("contact", {}).get("share", 0.0)
     return float(total)
 
 
@@ -144,6 +150,7 @@ class Calibration:
                 "simulated": self.best_means["walking_speed"]["all"],
             },
             "cells_in_ci": sum(row["inside_ci"] for row in fit_table(self.best_means)),
+            "contact_share": self.best_means.get("contact", {}).get("share"),
             "history": [
                 {"trial": h["trial"], "loss": round(h["loss"], 4), "params": h["params"]} for h in self.history
             ],
