@@ -58,12 +58,13 @@ def _side(ctx, key):
     return ctx.sides[key]
 
 
-def _human_trav(ctx, which):
-    trav = ctx.human_traversal
+def _traversal_measure(ctx, agent: str, which: str) -> float:
+    """``which`` ("pi", "time" or "length") of the ``agent``'s ("human" or "robot") traversal after the go."""
+    trav = getattr(ctx, f"{agent}_traversal")
     if trav is None:
         return float("nan")
     j0, j_arr = trav
-    k = ctx.human_path
+    k = getattr(ctx, f"{agent}_path")
     pos = k.position[j0 : j_arr + 1]
     if which == "pi":
         from analysis.measures import _path_irregularity
@@ -73,17 +74,6 @@ def _human_trav(ctx, which):
     if which == "time":
         return float(k.t[j_arr] - ctx.encounter.t_go)
     return path_length(pos)
-
-
-def _robot_trav(ctx, which):
-    trav = ctx.robot_traversal
-    if trav is None:
-        return float("nan")
-    j0, j_arr = trav
-    k = ctx.robot_path
-    if which == "time":
-        return float(k.t[j_arr] - ctx.encounter.t_go)
-    return path_length(k.position[j0 : j_arr + 1])
 
 
 def _walking_speed(ctx) -> float:
@@ -192,7 +182,7 @@ def default_registry() -> MeasureRegistry:
                 "face the goal from the first such sample|, clipped at 0) / path length; goal = human_goals row "
                 "if given, else the human's position at arrival"
             ),
-            lambda c: _human_trav(c, "pi"),
+            lambda c: _traversal_measure(c, "human", "pi"),
             reference=GUZZI,
             may_be_undefined=True,
             outcome="Human PI",
@@ -387,7 +377,7 @@ def default_registry() -> MeasureRegistry:
                 f"human arrival - t_go; arrival = first sample within {p.arrive_tol} m of the largest along-axis "
                 "progress before the next go signal"
             ),
-            lambda c: _human_trav(c, "time"),
+            lambda c: _traversal_measure(c, "human", "time"),
             may_be_undefined=True,
         )
     )
@@ -396,7 +386,7 @@ def default_registry() -> MeasureRegistry:
             "robot_time_to_traverse_s",
             "s",
             "robot arrival - t_go, arrival defined as for the human",
-            lambda c: _robot_trav(c, "time"),
+            lambda c: _traversal_measure(c, "robot", "time"),
             may_be_undefined=True,
         )
     )
@@ -405,7 +395,7 @@ def default_registry() -> MeasureRegistry:
             "human_path_length_m",
             "m",
             "length of the human's smoothed path over [t_go, human arrival]",
-            lambda c: _human_trav(c, "length"),
+            lambda c: _traversal_measure(c, "human", "length"),
             may_be_undefined=True,
         )
     )
@@ -414,7 +404,7 @@ def default_registry() -> MeasureRegistry:
             "robot_path_length_m",
             "m",
             "length of the robot's smoothed path over [t_go, robot arrival]",
-            lambda c: _robot_trav(c, "length"),
+            lambda c: _traversal_measure(c, "robot", "length"),
             may_be_undefined=True,
         )
     )

@@ -46,12 +46,18 @@ _COUNTERFACTUALS = ("one_sided", "shapley")
 _SIDES = ("left", "right")
 
 
-def _pair(robot_xy, robot_v, human_xy, human_v) -> tuple[np.ndarray, np.ndarray]:
-    pr = check_points("robot_xy", robot_xy)
+def _streams(robot_xy, robot_v, human_xy, human_v, n: int | None = None) -> tuple[np.ndarray, ...]:
+    """The four (N, 2) streams as arrays, of ``n`` rows each (default: as many as ``robot_xy``)."""
+    pr = check_points("robot_xy", robot_xy, n)
     n = pr.shape[0]
     vr = check_points("robot_v", robot_v, n)
     ph = check_points("human_xy", human_xy, n)
     vh = check_points("human_v", human_v, n)
+    return pr, vr, ph, vh
+
+
+def _pair(robot_xy, robot_v, human_xy, human_v) -> tuple[np.ndarray, np.ndarray]:
+    pr, vr, ph, vh = _streams(robot_xy, robot_v, human_xy, human_v)
     return pr - ph, vr - vh
 
 
@@ -291,11 +297,7 @@ def responsibility_contributions(
     Engagement: Evaluating interactions in social robot navigation. arXiv:2509.12890.
     """
     t = check_times("t", t)
-    n = t.shape[0]
-    pr = check_points("robot_xy", robot_xy, n)
-    vr = check_points("robot_v", robot_v, n)
-    ph = check_points("human_xy", human_xy, n)
-    vh = check_points("human_v", human_v, n)
+    pr, vr, ph, vh = _streams(robot_xy, robot_v, human_xy, human_v, t.shape[0])
     d0 = check_positive("d0", d0)
     horizon_s = check_positive("horizon_s", horizon_s)
     if counterfactual not in _COUNTERFACTUALS:
