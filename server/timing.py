@@ -9,17 +9,13 @@ from __future__ import annotations
 
 import time
 
+from server.security.asgi import ScopedMiddleware
 
-class ServerTimingMiddleware:
+
+class ServerTimingMiddleware(ScopedMiddleware):
     """Pure ASGI middleware: time from the request arriving to the response headers leaving."""
 
-    def __init__(self, app) -> None:
-        self.app = app
-
-    async def __call__(self, scope, receive, send) -> None:
-        if scope["type"] != "http":
-            await self.app(scope, receive, send)
-            return
+    async def handle(self, scope, receive, send) -> None:
         started = time.perf_counter()
 
         async def send_timed(message) -> None:

@@ -10,6 +10,8 @@ import json
 from starlette.datastructures import Headers
 from starlette.exceptions import HTTPException
 
+from server.security.asgi import ScopedMiddleware
+
 
 class BodyTooLargeError(HTTPException):
     """Raised from ``receive`` when a streamed body passes the limit (an HTTPException, so FastAPI keeps it)."""
@@ -18,14 +20,12 @@ class BodyTooLargeError(HTTPException):
         super().__init__(413, {"message": f"request body is larger than {limit} bytes", "limit": limit})
 
 
-class BodyLimitMiddleware:
+class BodyLimitMiddleware(ScopedMiddleware):
     def __init__(self, app, *, max_bytes: int) -> None:
-        self.app, self.max_bytes = app, max_bytes
+        super().__init__(app)
+        self.max_bytes = max_bytes
 
-    async def __call__(self, scope, receive, send) -> None:
-        if scope["type"] != "http":
-            await self.app(scope, receive, send)
-            return
+    async def handle(self, scope, receive, send) -> None:
         declared = Headers(scope=scope).get("content-length")
         if declared is not None:
             if not declared.isascii() or not declared.isdigit():

@@ -5,15 +5,13 @@ from __future__ import annotations
 
 from starlette.requests import HTTPConnection
 
+from server.security.asgi import ScopedMiddleware
 
-class ClientContextMiddleware:
-    def __init__(self, app) -> None:
-        self.app = app
 
-    async def __call__(self, scope, receive, send) -> None:
-        if scope["type"] not in ("http", "websocket"):
-            await self.app(scope, receive, send)
-            return
+class ClientContextMiddleware(ScopedMiddleware):
+    handles = ("http", "websocket")
+
+    async def handle(self, scope, receive, send) -> None:
         from server.audit import REQUEST_CLIENT
         from server.routes.deps import client_address
 

@@ -17,6 +17,8 @@ import re
 from functools import lru_cache
 from pathlib import Path
 
+from server.security.asgi import ScopedMiddleware
+
 _COMMON = "default-src 'self'; base-uri 'none'; object-src 'none'; form-action 'self'"
 PAGE_POLICY = (
     f"{_COMMON}; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; "
@@ -69,16 +71,10 @@ def _cacheable(path: str) -> bool:
     return path.startswith("/static/") or path.startswith("/api/docs-assets/")
 
 
-class SecurityHeadersMiddleware:
+class SecurityHeadersMiddleware(ScopedMiddleware):
     """Adds the headers above to every HTTP response start (a header the route set itself is kept)."""
 
-    def __init__(self, app) -> None:
-        self.app = app
-
-    async def __call__(self, scope, receive, send) -> None:
-        if scope["type"] != "http":
-            await self.app(scope, receive, send)
-            return
+    async def handle(self, scope, receive, send) -> None:
         path = scope.get("path", "")
         csp, frame = policy_for(path)
         extra = [

@@ -13,6 +13,8 @@ import json
 from typing import Any
 from urllib.parse import parse_qsl
 
+from server.security.asgi import ScopedMiddleware
+
 INT64 = 2**63
 
 _CONSTANTS = {"NaN", "Infinity", "-Infinity"}
@@ -68,14 +70,10 @@ def address_problem(scope) -> tuple[str, str] | None:
     return None
 
 
-class JsonGuardMiddleware:
-    def __init__(self, app) -> None:
-        self.app = app
+class JsonGuardMiddleware(ScopedMiddleware):
+    handles = ("http", "websocket")
 
-    async def __call__(self, scope, receive, send) -> None:
-        if scope["type"] not in ("http", "websocket"):
-            await self.app(scope, receive, send)
-            return
+    async def handle(self, scope, receive, send) -> None:
         found = address_problem(scope)
         if found is not None and scope["type"] == "http":
             await _refuse(send, *found)
