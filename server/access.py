@@ -30,7 +30,7 @@ from db.models import (
     utcnow,
 )
 from server.audit import audit
-from server.errors import AlreadyExistsError, InvalidInputError, NotFoundError, StudyToolError
+from server.errors import AlreadyExistsError, InvalidInputError, NotFoundError, StudyToolError, found
 
 PAIRING_DIGITS = 6
 MIN_PASSWORD = 8
@@ -205,10 +205,8 @@ def list_experimenters(session: Session) -> list[Experimenter]:
 
 
 def _user(session: Session, username: str) -> Experimenter:
-    user = session.exec(select(Experimenter).where(Experimenter.username == username)).first()
-    if user is None:
-        raise NotFoundError("experimenter", username)
-    return user
+    query = select(Experimenter).where(Experimenter.username == username)
+    return found(session.exec(query).first(), "experimenter", username)
 
 
 def check_password(session: Session, *, username: str, password: str) -> Experimenter | None:
@@ -299,9 +297,7 @@ def resolve_token(session: Session, raw: str | None, kind: str, *, idle: timedel
 
 def revoke_token(session: Session, *, token_id: int, actor: str) -> None:
     """End one session or unpair one tablet (idempotent)."""
-    row = session.get(AccessToken, token_id)
-    if row is None:
-        raise NotFoundError("access token", token_id)
+    row = found(session.get(AccessToken, token_id), "access token", token_id)
     if row.revoked_at is None:
         row.revoked_at = utcnow()
         session.add(row)

@@ -7,7 +7,9 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, TypeVar
+
+T = TypeVar("T")
 
 
 class StudyToolError(Exception):
@@ -28,6 +30,13 @@ class NotFoundError(StudyToolError):
 
     def detail(self) -> dict[str, Any]:
         return {"message": str(self), "entity": self.entity, "key": self.key}
+
+
+def found(row: T | None, entity: str, key: Any) -> T:
+    """``row`` as looked up, or ``NotFoundError(entity, key)`` when the lookup found nothing."""
+    if row is None:
+        raise NotFoundError(entity, key)
+    return row
 
 
 class InvalidInputError(StudyToolError):

@@ -19,7 +19,7 @@ from sqlalchemy import select as sa_select
 from sqlmodel import Session, select
 
 from db.models import Consent, Event, FrameChunk, Participant, Study, Trial
-from server.errors import ConflictError, NotFoundError
+from server.errors import ConflictError, found
 from server.robot.frame_store import read_poses, unpack_arrays
 from server.study.participants import included_participants
 from server.study.studies import get_study
@@ -90,9 +90,7 @@ def check_trial_exportable(session: Session, trial_id: int, *, publishable: bool
         NotFoundError: no such trial.
         ConflictError: the participant is withdrawn or excluded, or (publishable) did not opt in.
     """
-    trial = session.get(Trial, trial_id)
-    if trial is None:
-        raise NotFoundError("trial", trial_id)
+    trial = found(session.get(Trial, trial_id), "trial", trial_id)
     participant = session.get(Participant, trial.participant_id)
     refuse_virtual(session.get(Study, participant.study_id))
     if not participant.active:

@@ -37,7 +37,7 @@ from db.models import (
 )
 from server.access import revoke_participant_tablets
 from server.audit import audit
-from server.errors import AlreadyExistsError, ConflictError, InvalidInputError, NotFoundError
+from server.errors import AlreadyExistsError, ConflictError, InvalidInputError, found
 from server.study.counterbalance import balanced_latin_square, choose_level, choose_row
 from server.study.studies import get_study, validation_to_input_error
 
@@ -45,18 +45,12 @@ _INACTIVE = [status.value for status in INACTIVE_STATUSES]
 
 
 def get_participant(session: Session, participant_id: int) -> Participant:
-    participant = session.get(Participant, participant_id)
-    if participant is None:
-        raise NotFoundError("participant", participant_id)
-    return participant
+    return found(session.get(Participant, participant_id), "participant", participant_id)
 
 
 def get_participant_by_code(session: Session, study_id: int, code: str) -> Participant:
     query = select(Participant).where(Participant.study_id == study_id, Participant.code == code)
-    participant = session.exec(query).first()
-    if participant is None:
-        raise NotFoundError("participant", code)
-    return participant
+    return found(session.exec(query).first(), "participant", code)
 
 
 def find_participants_by_code(session: Session, code: str) -> list[Participant]:
@@ -115,12 +109,8 @@ def enrol_participant(
     except ValidationError as error:
         raise validation_to_input_error(error) from None
     if not PARTICIPANT_CODE.fullmatch(data.code):
-        raise InvalidInputError(
-            "code", f"{data.code!r} is not a pseudonymous code", "P followed by 3-6 digits"
-        )
-    if session.exec(
-        select(Participant).where(Participant.study_id == study_id, Participant.code == data.code)
-    ).first():
+        raise InvalidInputError("code", f"{data.code!r} is not a pseudonymous code", "P followed by 3-6 digits")
+    if session.exec(select(Participant).where(Participant.study_id == study_id, Participant.code == data.code)).first():
         raise AlreadyExistsError("participant", data.code)
     active = _participants(session, study_id, active_only=True)
     levels = study.enrolled_levels
@@ -259,9 +249,7 @@ def erase_participant_data(session: Session, participant_id: int, *, actor: str,
     if not isinstance(confirm, str) or confirm.strip() != participant.code:
         raise InvalidInputError("confirm", "type the participant's code to confirm the erasure", participant.code)
     if participant.active:
-        raise ConflictError(
-            f"participant {participant.code} is {participant.status}; withdraw them before erasing"
-        )
+        raise ConflictError(f"participant {participant.code} is {participant.status}; withdraw them before erasing")
     running = session.exec(
         select(Trial.id).where(Trial.participant_id == participant_id, Trial.status == TrialStatus.RUNNING.value)
     ).first()
@@ -279,9 +267,7 @@ def erase_participant_data(session: Session, participant_id: int, *, actor: str,
         counts[model.__tablename__] = session.exec(delete(model).where(column.in_(trial_ids))).rowcount
     per_participant = (Response, AnswerDraft, Presentation, Note, SessionStep)
     for model in (*per_participant, SoundCheck, DistractionPhone, DistractionPhoneCode):
-        counts[model.__tablename__] = session.exec(
-            delete(model).where(model.participant_id == participant_id)
-        ).rowcount
+        counts[model.__tablename__] = session.exec(delete(model).where(model.participant_id == participant_id)).rowcount
     counts["trial"] = session.exec(delete(Trial).where(Trial.participant_id == participant_id)).rowcount
     participant.erased_at = utcnow()
     session.add(participant)

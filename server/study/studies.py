@@ -11,7 +11,7 @@ from sqlmodel import Session, func, select
 
 from db.models import StudiesPublic, Study, StudyCreate, StudyPublic
 from server.audit import audit
-from server.errors import AlreadyExistsError, InvalidInputError, NotFoundError
+from server.errors import AlreadyExistsError, InvalidInputError, found
 from server.study.instruments import get_instrument
 from server.study.level_source import resolve_level_source
 
@@ -63,17 +63,11 @@ def create_study(session: Session, data: StudyCreate | dict[str, Any], *, actor:
 
 
 def get_study(session: Session, study_id: int) -> Study:
-    study = session.get(Study, study_id)
-    if study is None:
-        raise NotFoundError("study", study_id)
-    return study
+    return found(session.get(Study, study_id), "study", study_id)
 
 
 def get_study_by_name(session: Session, name: str) -> Study:
-    study = session.exec(select(Study).where(Study.name == name)).first()
-    if study is None:
-        raise NotFoundError("study", name)
-    return study
+    return found(session.exec(select(Study).where(Study.name == name)).first(), "study", name)
 
 
 def find_study(session: Session, value: str) -> Study:
@@ -84,6 +78,4 @@ def find_study(session: Session, value: str) -> Study:
 def list_studies(session: Session, *, skip: int = 0, limit: int = 100) -> StudiesPublic:
     count = session.exec(select(func.count()).select_from(Study)).one()
     studies = session.exec(select(Study).order_by(Study.id).offset(skip).limit(limit)).all()
-    return StudiesPublic(
-        data=[StudyPublic.model_validate(study.model_dump()) for study in studies], count=count
-    )
+    return StudiesPublic(data=[StudyPublic.model_validate(study.model_dump()) for study in studies], count=count)

@@ -16,8 +16,8 @@ from db.models import (
 from server.audit import audit
 from server.errors import (
     InvalidInputError,
-    NotFoundError,
     StepConflictError,
+    found,
 )
 from server.study.consent import has_valid_consent
 from server.study.participants import get_participant
@@ -93,9 +93,7 @@ def prepare_trial(
 
 
 def _current_trial(session: Session, trial_id: int, attempted: str) -> tuple[SessionState, Trial]:
-    trial = session.get(Trial, trial_id)
-    if trial is None:
-        raise NotFoundError("trial", trial_id)
+    trial = found(session.get(Trial, trial_id), "trial", trial_id)
     state = active_state(session, trial.participant_id)
     if state.trial is None or state.trial.id != trial.id:
         raise StepConflictError(state.step, attempted, f"trial {trial_id} is not the current step's trial")

@@ -27,7 +27,7 @@ from db.models import (
     TrialPublic,
     utcnow,
 )
-from server.errors import InvalidAnswersError, InvalidInputError, NotFoundError, StepConflictError
+from server.errors import InvalidAnswersError, InvalidInputError, StepConflictError, found
 from server.robot import practice
 from server.robot.frame_store import read_poses
 from server.schemas import (
@@ -112,10 +112,7 @@ def _practice_end(state) -> str | None:
 
 
 def get_trial(session: Session, trial_id: int) -> Trial:
-    trial = session.get(Trial, trial_id)
-    if trial is None:
-        raise NotFoundError("trial", trial_id)
-    return trial
+    return found(session.get(Trial, trial_id), "trial", trial_id)
 
 
 def trial_detail(session: Session, trial_id: int) -> TrialDetail:

@@ -15,7 +15,7 @@ from sqlmodel import Session, select
 
 from analysis import pair_series, segment_encounters
 from db.models import Event, Participant, Trial
-from server.errors import NotFoundError
+from server.errors import found
 from server.robot.frame_store import read_frames, read_poses
 from server.viewer.track import Track, TrialInfo, build_track
 
@@ -119,9 +119,7 @@ def load_trial(session: Session, trial_id: int) -> RecordedTrial:
     Raises:
         NotFoundError: no such trial.
     """
-    trial = session.get(Trial, trial_id)
-    if trial is None:
-        raise NotFoundError("trial", trial_id)
+    trial = found(session.get(Trial, trial_id), "trial", trial_id)
     participant = session.get(Participant, trial.participant_id)
     title = f"{participant.code if participant else '?'} · trial {trial.index} · {trial.condition or 'practice'}"
     info = TrialInfo.from_config(trial.controller_config or {}, title=title)

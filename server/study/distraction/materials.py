@@ -20,7 +20,7 @@ from sqlmodel import Session, func, select
 
 from db.models import DEFAULT_WPM, DistractionPassage, DistractionSetup, utcnow
 from server.audit import audit
-from server.errors import InvalidInputError, NotFoundError
+from server.errors import InvalidInputError, found
 from server.study.distraction.audio import MEDIA_TYPES, inspect_audio
 from server.study.distraction.synth import check_wpm, count_words, synthesize
 from server.study.studies import get_study, validation_to_input_error
@@ -108,10 +108,7 @@ def get_setup(session: Session, study_id: int) -> DistractionSetup | None:
 
 
 def require_setup(session: Session, study_id: int) -> DistractionSetup:
-    setup = get_setup(session, study_id)
-    if setup is None:
-        raise NotFoundError("distraction set-up of study", study_id)
-    return setup
+    return found(get_setup(session, study_id), "distraction set-up of study", study_id)
 
 
 def apply_setup(
@@ -288,10 +285,7 @@ def all_passage_versions(session: Session, study_id: int) -> list[DistractionPas
 
 
 def get_passage(session: Session, passage_id: int) -> DistractionPassage:
-    passage = session.get(DistractionPassage, passage_id)
-    if passage is None:
-        raise NotFoundError("distraction passage", passage_id)
-    return passage
+    return found(session.get(DistractionPassage, passage_id), "distraction passage", passage_id)
 
 
 def question_times(passage: DistractionPassage) -> dict[str, float]:

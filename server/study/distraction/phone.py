@@ -14,7 +14,7 @@ from sqlmodel import Session, select
 from db.models import DistractionPhone, DistractionPhoneCode, SoundCheck, utcnow
 from server.access import Principal, digest, issue_code, redeem_code, token_row
 from server.audit import audit
-from server.errors import InvalidInputError, NotFoundError
+from server.errors import InvalidInputError, found
 
 ROLE = "distraction phone"
 KIND = "phone"
@@ -86,9 +86,7 @@ def live_phones(session: Session, participant_id: int) -> list[DistractionPhone]
 
 
 def unpair(session: Session, *, phone_id: int, actor: str) -> None:
-    phone = session.get(DistractionPhone, phone_id)
-    if phone is None:
-        raise NotFoundError("distraction phone", phone_id)
+    phone = found(session.get(DistractionPhone, phone_id), "distraction phone", phone_id)
     if phone.revoked_at is None:
         phone.revoked_at = utcnow()
         session.add(phone)
