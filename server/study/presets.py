@@ -61,16 +61,22 @@ def _conditions(codes: list[str]) -> list[dict]:
     return [{"code": code, "label": _LABELS[code], "preset": {"strategy": code, "profile": "paper"}} for code in codes]
 
 
+# What both of the paper's studies run alike: six traversals a trial after a stationary practice round,
+# the same questionnaires and the same consent form.
+_PAPER_PROTOCOL = {
+    "traversals_per_trial": 6,
+    "practice_trial": True,
+    "practice_preset": {"strategy": "NL", "stationary": True},
+    "instruments": _POST_TRIAL + _END,
+    "consent_form_version": "1",
+    "consent_form_text": CONSENT_FORM_V1,
+}
+
 STUDY_1 = StudyCreate(
     name="Study 1: intent representation",
     description="How the intent representation of legible motion shapes hallway passing (paper, Study 1).",
     conditions=_conditions(["GL", "PL", "DPL", "SM", "NL"]),
-    traversals_per_trial=6,
-    practice_trial=True,
-    practice_preset={"strategy": "NL", "stationary": True},
-    instruments=_POST_TRIAL + _END,
-    consent_form_version="1",
-    consent_form_text=CONSENT_FORM_V1,
+    **_PAPER_PROTOCOL,
 )
 
 STUDY_2 = StudyCreate(
@@ -78,12 +84,7 @@ STUDY_2 = StudyCreate(
     description="Legible motion when the participant is distracted by a listening task (paper, Study 2).",
     conditions=_conditions(["DPL", "SM", "NL"]),
     between_factor={"name": "distraction", "levels": ["none", "distraction"]},
-    traversals_per_trial=6,
-    practice_trial=True,
-    practice_preset={"strategy": "NL", "stationary": True},
-    instruments=_POST_TRIAL + _END,
-    consent_form_version="1",
-    consent_form_text=CONSENT_FORM_V1,
+    **_PAPER_PROTOCOL,
 )
 
 #: Study 2's ``none`` level drawn from Study 1's participants (the paper's design).
