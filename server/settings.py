@@ -1,9 +1,10 @@
 """The server's configuration: one ``BaseSettings`` class read from the environment (and ``.env``).
 
 Read it through ``get_settings()``; it is cached, and tests call ``get_settings.cache_clear()`` after
-changing the environment. Nothing is built at import time. The study server's own options are read from
-``HALLWAY_*`` variables (``HALLWAY_ROBOT_LINK=dds`` or ``ros2`` on the lab machine) and can be given by field name
-when a test builds ``Settings(...)`` directly.
+changing the environment. Nothing is built at import time. Each of the study server's own options is read
+from ``HALLWAY_`` + its field name in capitals (``HALLWAY_ROBOT_LINK=dds`` or ``ros2`` on the lab machine);
+``ENVIRONMENT`` and ``DATABASE_URL`` keep their plain names. A test building ``Settings(...)`` directly gives
+them by field name.
 """
 
 from __future__ import annotations
@@ -27,46 +28,45 @@ CommaList = Annotated[list[str], NoDecode]
 class Settings(BaseSettings):
     """Configuration with the embedded defaults (SQLite under ./data/, development mode, simulated robot)."""
 
-    model_config = SettingsConfigDict(env_file=".env", env_file_encoding="utf-8", extra="ignore", populate_by_name=True)
+    model_config = SettingsConfigDict(
+        env_prefix="HALLWAY_", env_file=".env", env_file_encoding="utf-8", extra="ignore", populate_by_name=True
+    )
 
-    environment: Literal["development", "production", "test"] = "development"
+    environment: Literal["development", "production", "test"] = Field(
+        default="development", validation_alias="ENVIRONMENT"
+    )
     database_url: str = Field(default=DEFAULT_DATABASE_URL, validation_alias="DATABASE_URL")
 
-    host: str = Field(default="127.0.0.1", validation_alias="HALLWAY_HOST")
-    port: int = Field(default=8000, ge=1, le=65535, validation_alias="HALLWAY_PORT")
-    data_dir: Path = Field(default=Path("data"), validation_alias="HALLWAY_DATA_DIR")
-    web_dir: Path = Field(default=WEB_DIR, validation_alias="HALLWAY_WEB_DIR")
-    seed_demo: bool = Field(default=True, validation_alias="HALLWAY_SEED_DEMO")
+    host: str = "127.0.0.1"
+    port: int = Field(default=8000, ge=1, le=65535)
+    data_dir: Path = Path("data")
+    web_dir: Path = WEB_DIR
+    seed_demo: bool = True
 
-    robot_link: Literal["sim", "ros2", "dds"] = Field(default="sim", validation_alias="HALLWAY_ROBOT_LINK")
+    robot_link: Literal["sim", "ros2", "dds"] = "sim"
     link_options: dict[str, Any] = Field(
         default_factory=dict,
-        validation_alias="HALLWAY_LINK_OPTIONS",
         description="fields of SimConfig / RosLinkConfig (ros2, dds), as JSON (e.g. topic names on the robot)",
     )
     controller_process: bool = Field(
         default=True,
-        validation_alias="HALLWAY_CONTROLLER_PROCESS",
         description="start the supervised controller process (off only for tests that need no robot)",
     )
     sim_speed: float = Field(
         default=1.0,
         ge=0.0,
         le=1000.0,
-        validation_alias="HALLWAY_SIM_SPEED",
         description="simulated trial time per wall-clock second; 0 runs as fast as the CPU allows",
     )
     controller_overrides: dict[str, Any] = Field(
         default_factory=dict,
-        validation_alias="HALLWAY_CONTROLLER_OVERRIDES",
         description="controller settings applied to every trial on top of its stored configuration",
     )
-    heartbeat_s: float = Field(default=0.1, gt=0.0, le=1.0, validation_alias="HALLWAY_HEARTBEAT_S")
+    heartbeat_s: float = Field(default=0.1, gt=0.0, le=1.0)
     server_lost_s: float = Field(
         default=2.0,
         gt=0.0,
         le=10.0,
-        validation_alias="HALLWAY_SERVER_LOST_S",
         description=(
             "the controller process stops the robot and exits after this long without a heartbeat from a "
             "hung server (a server that dies closes the pipe, which stops the robot at once)"
@@ -74,55 +74,48 @@ class Settings(BaseSettings):
     )
     sim_phone: dict[str, Any] | None = Field(
         default=None,
-        validation_alias="HALLWAY_SIM_PHONE",
         description=(
             "with the simulated robot, a simulated distraction phone answers for participants who have no "
             'phone paired, as JSON: {"accuracy": 0.9, "latency_s": 4.0, "latency_sd": 0.35}'
         ),
     )
-    controller_lost_s: float = Field(default=2.0, gt=0.0, le=30.0, validation_alias="HALLWAY_CONTROLLER_LOST_S")
-    auto_go_delay_s: float = Field(default=1.0, ge=0.0, le=60.0, validation_alias="HALLWAY_AUTO_GO_DELAY_S")
+    controller_lost_s: float = Field(default=2.0, gt=0.0, le=30.0)
+    auto_go_delay_s: float = Field(default=1.0, ge=0.0, le=60.0)
 
-    session_hours: float = Field(default=12.0, gt=0.0, le=24.0 * 30, validation_alias="HALLWAY_SESSION_HOURS")
-    tablet_hours: float = Field(default=4.0, gt=0.0, le=24.0 * 7, validation_alias="HALLWAY_TABLET_HOURS")
-    pairing_minutes: float = Field(default=10.0, gt=0.0, le=120.0, validation_alias="HALLWAY_PAIRING_MINUTES")
+    session_hours: float = Field(default=12.0, gt=0.0, le=24.0 * 30)
+    tablet_hours: float = Field(default=4.0, gt=0.0, le=24.0 * 7)
+    pairing_minutes: float = Field(default=10.0, gt=0.0, le=120.0)
     pairing_attempts: int = Field(
         default=5,
         ge=1,
         le=1000,
-        validation_alias="HALLWAY_PAIRING_ATTEMPTS",
         description="failed pairing or login attempts allowed per client per minute",
     )
     cookie_secure: bool = Field(
         default=False,
-        validation_alias="HALLWAY_COOKIE_SECURE",
         description="mark cookies Secure (only when the server is reached over HTTPS)",
     )
 
     allowed_origins: CommaList = Field(
         default_factory=list,
-        validation_alias="HALLWAY_ALLOWED_ORIGINS",
         description="origins besides the server's own whose pages may change state (e.g. https://lab.example)",
     )
     max_body_bytes: int = Field(
         default=MIB,
         ge=1024,
         le=1024 * MIB,
-        validation_alias="HALLWAY_MAX_BODY_BYTES",
         description="largest request body accepted; larger ones get 413 before they are read",
     )
     session_idle_minutes: float = Field(
         default=60.0,
         gt=0.0,
         le=24.0 * 60,
-        validation_alias="HALLWAY_SESSION_IDLE_MINUTES",
         description="a console session unused for this long ends (tablets are bounded by tablet_hours)",
     )
     driver_command_timeout_s: float | None = Field(
         default=None,
         gt=0.0,
         le=10.0,
-        validation_alias="HALLWAY_DRIVER_COMMAND_TIMEOUT_S",
         description=(
             "the ros2 base driver's own command timeout (it stops when no twist arrives for this long); "
             "declares a stop path that works when the controller process dies"
@@ -130,7 +123,6 @@ class Settings(BaseSettings):
     )
     trusted_proxies: CommaList = Field(
         default_factory=list,
-        validation_alias="HALLWAY_TRUSTED_PROXIES",
         description="addresses of reverse proxies whose X-Forwarded-For is believed (none by default)",
     )
 
