@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import pyarrow as pa
 
 from controller import Debug
-from server.exports.tables import ColumnDoc, column_docs
+from server.exports.tables import ColumnDoc, column_docs, records_table
 
 MAX_INTENTS = 3
 """Intent columns kept per tick: every strategy of the paper has at most three (PL/DPL: left, right, end)."""
@@ -66,42 +66,42 @@ def internals_table(ticks: Sequence[tuple[float, Debug]]) -> pa.Table:
     terms = sorted({name for _, d in ticks for name in d.cost_breakdown})
     states = max((len(d.plan) for _, d in ticks), default=0)
     rollouts = max((len(d.rollout_costs) for _, d in ticks), default=0)
-    columns: dict[str, list] = {doc.name: [] for doc in FIXED_COLUMNS}
-    columns.update({f"cost_{name}": [] for name in terms})
+    docs = FIXED_COLUMNS + column_docs(
+        [
+            *((f"cost_{name}", "float", "", "") for name in terms),
+            *((f"plan_{label}_{k}", "float", "", "") for k in range(states) for label in ("x", "y", "yaw")),
+            *((f"rollout_cost_{n}", "float", "", "") for n in range(rollouts)),
+        ]
+    )
+    return records_table(docs, (_row(t, d, terms, states, rollouts) for t, d in ticks))
+
+
+def _row(t: float, d: Debug, terms: list[str], states: int, rollouts: int) -> dict[str, object]:
+    row: dict[str, object] = {
+        "t": t,
+        "strategy": d.strategy,
+        "phase": str(d.phase),
+        "traversal": d.traversal,
+        "g_star": d.g_star,
+        "passing_side": d.passing_side,
+        "lane": d.lane,
+        "min_cost": _number(d.rollout_costs[0]) if len(d.rollout_costs) else None,
+        "solve_ms": _number(d.solve_ms),
+        "events": ";".join(d.events),
+    }
+    for k in range(MAX_INTENTS):
+        known = k < len(d.intent_names)
+        row[f"intent_{k}"] = d.intent_names[k] if known else None
+        row[f"intent_{k}_x"] = _number(d.intents[k][0]) if known and k < len(d.intents) else None
+        row[f"intent_{k}_y"] = _number(d.intents[k][1]) if known and k < len(d.intents) else None
+        row[f"belief_{k}"] = _number(d.belief[k]) if known and k < len(d.belief) else None
+    for name in terms:
+        value = d.cost_breakdown.get(name)
+        row[f"cost_{name}"] = None if value is None else _number(value)
     for k in range(states):
-        columns.update({f"plan_x_{k}": [], f"plan_y_{k}": [], f"plan_yaw_{k}": []})
-    columns.update({f"rollout_cost_{n}": [] for n in range(rollouts)})
-    for t, d in ticks:
-        row: dict[str, object] = {
-            "t": t,
-            "strategy": d.strategy,
-            "phase": str(d.phase),
-            "traversal": d.traversal,
-            "g_star": d.g_star,
-            "passing_side": d.passing_side,
-            "lane": d.lane,
-            "min_cost": _number(d.rollout_costs[0]) if len(d.rollout_costs) else None,
-            "solve_ms": _number(d.solve_ms),
-            "events": ";".join(d.events),
-        }
-        for k in range(MAX_INTENTS):
-            known = k < len(d.intent_names)
-            row[f"intent_{k}"] = d.intent_names[k] if known else None
-            row[f"intent_{k}_x"] = _number(d.intents[k][0]) if known and k < len(d.intents) else None
-            row[f"intent_{k}_y"] = _number(d.intents[k][1]) if known and k < len(d.intents) else None
-            row[f"belief_{k}"] = _number(d.belief[k]) if known and k < len(d.belief) else None
-        for name in terms:
-            value = d.cost_breakdown.get(name)
-            row[f"cost_{name}"] = None if value is None else _number(value)
-        for k in range(states):
-            have = k < len(d.plan)
-            for axis, label in enumerate(("x", "y", "yaw")):
-                row[f"plan_{label}_{k}"] = _number(d.plan[k][axis]) if have else None
-        for n in range(rollouts):
-            row[f"rollout_cost_{n}"] = _number(d.rollout_costs[n]) if n < len(d.rollout_costs) else None
-        for name, values in columns.items():
-            values.append(row[name])
-    types = {"strategy": pa.string(), "phase": pa.string(), "passing_side": pa.string(), "lane": pa.string(),
-             "events": pa.string(), "traversal": pa.int64(), "g_star": pa.int64(),
-             **{f"intent_{k}": pa.string() for k in range(MAX_INTENTS)}}  # fmt: skip
-    return pa.table({name: pa.array(values, types.get(name, pa.float64())) for name, values in columns.items()})
+        have = k < len(d.plan)
+        for axis, label in enumerate(("x", "y", "yaw")):
+            row[f"plan_{label}_{k}"] = _number(d.plan[k][axis]) if have else None
+    for n in range(rollouts):
+        row[f"rollout_cost_{n}"] = _number(d.rollout_costs[n]) if n < len(d.rollout_costs) else None
+    return row
