@@ -48,14 +48,19 @@ def timeline(participant_id: DbId, _: CurrentExperimenter, session: SessionDep) 
     return views.participant_timeline(session, participant_id)
 
 
+def _changed(services, session, participant_id: int) -> TimelinePublic:
+    """Tell the open consoles and tablets the participant changed; answer with their new timeline."""
+    services.participant_changed(participant_id)
+    return views.participant_timeline(session, participant_id)
+
+
 def _end_participation(services, session, participant_id: int, how: str, actor: str, reason: str) -> TimelinePublic:
     """Stop their running trial first, then end the session; their tablets are unpaired at once."""
     participants.get_participant(session, participant_id)
     stop_participant_trial(services.supervisor, participant_id, f"participant {how}")
     end = participants.withdraw_participant if how == "withdrawn" else participants.exclude_participant
     end(session, participant_id, actor=actor, reason=reason)
-    services.participant_changed(participant_id)  # their tablets' sockets closed with the revocation
-    return views.participant_timeline(session, participant_id)
+    return _changed(services, session, participant_id)  # their tablets' sockets closed with the revocation
 
 
 @router.post("/api/participants/{participant_id}/withdraw", response_model=TimelinePublic)
@@ -84,8 +89,7 @@ def erase(
     if status_now.get("participant_id") == participant_id and status_now.get("trial_id") is not None:
         raise ConflictError(f"a trial of {participant.code} is running on the robot; stop it before erasing")
     participants.erase_participant_data(session, participant_id, actor=who.actor, confirm=body.confirm)
-    services.participant_changed(participant_id)
-    return views.participant_timeline(session, participant_id)
+    return _changed(services, session, participant_id)
 
 
 @router.post("/api/participants/{participant_id}/skip", response_model=TimelinePublic)
@@ -94,8 +98,7 @@ def skip(
 ) -> TimelinePublic:
     """Skip the current step with a reason (never consent; a running trial must be stopped first)."""
     skip_step(session, participant_id, actor=who.actor, reason=body.reason)
-    services.participant_changed(participant_id)
-    return views.participant_timeline(session, participant_id)
+    return _changed(services, session, participant_id)
 
 
 @router.post("/api/participants/{participant_id}/steps/{step}/complete", response_model=TimelinePublic)
@@ -104,8 +107,7 @@ def complete(
 ) -> TimelinePublic:
     """Mark the instructions or debrief as done for the participant (e.g. read aloud, no tablet)."""
     complete_step(session, participant_id, step, actor=who.actor)
-    services.participant_changed(participant_id)  # a completed session's tablets were unpaired, sockets closed
-    return views.participant_timeline(session, participant_id)
+    return _changed(services, session, participant_id)  # a completed session's tablets were unpaired, sockets closed
 
 
 @router.get("/api/participants/{participant_id}/notes", response_model=NotesPublic)
