@@ -45,6 +45,14 @@ def unpair(who: CurrentTablet, session: SessionDep, response: Response) -> None:
     response.delete_cookie(TABLET_COOKIE, path="/")
 
 
+def _state_after_change(who, session, services) -> TabletState:
+    """The tablet's new state, read before the consoles and sockets hear of the change (an ended
+    session's socket is closed with the unpairing)."""
+    shown = views.tablet_state(session, who.participant_id, actor=who.actor)
+    services.participant_changed(who.participant_id)
+    return shown
+
+
 @router.get("/state", response_model=TabletState)
 def state(who: CurrentTablet, session: SessionDep) -> TabletState:
     """The participant's current step as the tablet shows it, with answers already saved."""
@@ -55,18 +63,14 @@ def state(who: CurrentTablet, session: SessionDep) -> TabletState:
 def consent(body: ConsentIn, who: CurrentTablet, session: SessionDep, services: ServicesDep) -> TabletState:
     """Agree (with the form's opt-ins) or decline the consent form that was shown (version and hash)."""
     record_consent(session, who.participant_id, body.model_dump(), actor=who.actor)
-    shown = views.tablet_state(session, who.participant_id, actor=who.actor)
-    services.participant_changed(who.participant_id)  # an ended session's socket closed with the unpairing
-    return shown
+    return _state_after_change(who, session, services)
 
 
 @router.post("/steps/{step}/complete", response_model=TabletState)
 def complete(step: str, who: CurrentTablet, session: SessionDep, services: ServicesDep) -> TabletState:
     """The participant read the instructions or the debrief."""
     complete_step(session, who.participant_id, step, actor=who.actor)
-    shown = views.tablet_state(session, who.participant_id, actor=who.actor)
-    services.participant_changed(who.participant_id)  # an ended session's socket closed with the unpairing
-    return shown
+    return _state_after_change(who, session, services)
 
 
 @router.put("/questionnaires/{step}/pages/{instrument}")
@@ -83,9 +87,7 @@ def save_page(
 def submit(step: str, body: SubmitIn, who: CurrentTablet, session: SessionDep, services: ServicesDep) -> TabletState:
     """Submit the questionnaire step from its saved pages; the tablet then shows the next step."""
     views.submit_step(session, who.participant_id, step=step, extra=body.answers, actor=who.actor)
-    shown = views.tablet_state(session, who.participant_id, actor=who.actor)
-    services.participant_changed(who.participant_id)  # an ended session's socket closed with the unpairing
-    return shown
+    return _state_after_change(who, session, services)
 
 
 @router.websocket("/live")
