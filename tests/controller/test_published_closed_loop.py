@@ -9,6 +9,7 @@ from controller.links.base import RobotLink, SimClock
 from controller.runner import COMPLETED, Runner, RunnerConfig
 from controller.simulate import simulate
 from controller.types import Command, HumanState, Observation, RobotState
+from tests.controller.seeded_runs import assert_reproducible, recorded
 
 
 @pytest.mark.parametrize("strategy", STRATEGIES)
@@ -100,16 +101,5 @@ def test_without_the_guards_look_ahead_the_published_gl_reaches_contact_distance
     assert link.min_separation < PAPER_HALLWAY.combined_radius + 0.01
 
 
-def _paper_frames(seed: int):
-    from tests.controller.test_sim_closed_loop import _comparable
-
-    frames = []
-    simulate("DPL", traversals=1, seed=seed, profile="paper", subscribers=[frames.append])
-    return _comparable(frames)
-
-
 def test_the_paper_profile_is_reproducible_from_its_seed():
-    first = _paper_frames(3)
-    assert len(first) > 100
-    assert first == _paper_frames(3)
-    assert first != _paper_frames(4)
+    assert_reproducible(lambda seed: recorded("DPL", traversals=1, seed=seed, profile="paper"), 3, 4, more_than=100)

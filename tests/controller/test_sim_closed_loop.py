@@ -5,10 +5,10 @@ import math
 import pytest
 
 from controller import PAPER_HALLWAY, STRATEGIES, PersonParams
-from controller.framelog import frame_to_dict
 from controller.links import SimConfig
 from controller.runner import COMPLETED
 from controller.simulate import simulate
+from tests.controller.seeded_runs import assert_reproducible, recorded
 
 
 def inside_walls(x: float, y: float) -> bool:
@@ -36,30 +36,13 @@ def test_every_strategy_completes_all_traversals_without_collision_inside_the_wa
     assert trial.header["controller"]["mppi"]["seed"] == 1 and trial.header["strategy"] == strategy
 
 
-def _comparable(frames):
-    """Frames minus what depends on the machine's speed (wall-clock latencies and solve times)."""
-    out = []
-    for f in frames:
-        d = frame_to_dict(f)
-        d.pop("latency_ms")
-        if d["debug"] is not None:
-            d["debug"].pop("solve_ms")
-        out.append(d)
-    return out
-
-
 def _trial(seed: int):
-    frames = []
     sim = SimConfig(seed=seed, pose_noise=0.003, actuation_lag=0.05)
-    simulate("DPL", traversals=2, seed=seed, sim=sim, subscribers=[frames.append])
-    return _comparable(frames)
+    return recorded("DPL", traversals=2, seed=seed, sim=sim)
 
 
 def test_same_seed_gives_identical_frames_and_another_seed_does_not():
-    first = _trial(5)
-    assert len(first) > 300
-    assert first == _trial(5)
-    assert first != _trial(6)
+    assert_reproducible(_trial, 5, 6, more_than=300)
 
 
 def test_two_distracted_people_walking_side_by_side_are_passed_safely():
