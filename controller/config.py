@@ -14,7 +14,7 @@ import math
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
-from controller.validation import check_range
+from controller.validation import check_fields, check_range, ranged
 
 
 def _choice(section: str, name: str, value: Any, allowed: tuple[str, ...]) -> None:
@@ -38,29 +38,22 @@ class MPPIConfig:
     (clamped) noise eps around the mean u, as pytorch-mppi does (Williams et al. 2017, eq. 13).
     """
 
-    samples: int = 250
-    horizon: int = 10
-    dt: float = 0.3
-    rate_hz: float = 20.0
-    temperature: float = 1.0
-    noise_v: float = 0.12
-    noise_omega: float = 0.8
+    samples: int = ranged(250, 2, 100_000)
+    horizon: int = ranged(10, 1, 1_000)
+    dt: float = ranged(0.3, 0.0, 5.0, low_open=True)
+    rate_hz: float = ranged(20.0, 0.0, 1_000.0, low_open=True)
+    temperature: float = ranged(1.0, 0.0, 1e9, low_open=True)
+    noise_v: float = ranged(0.12, 0.0, 10.0)
+    noise_omega: float = ranged(0.8, 0.0, 100.0)
     nominal_sample: bool = True
-    seed: int = 0
+    seed: int = ranged(0, 0, 2**63 - 1)
     top_n: int = 10
     warm_start: str = "elapsed"
     initial_mean: str = "zero"
     control_cost: bool = False
 
     def __post_init__(self) -> None:
-        check_range("mppi.samples", self.samples, 2, 100_000)
-        check_range("mppi.horizon", self.horizon, 1, 1_000)
-        check_range("mppi.dt", self.dt, 0.0, 5.0, low_open=True)
-        check_range("mppi.rate_hz", self.rate_hz, 0.0, 1_000.0, low_open=True)
-        check_range("mppi.temperature", self.temperature, 0.0, 1e9, low_open=True)
-        check_range("mppi.noise_v", self.noise_v, 0.0, 10.0)
-        check_range("mppi.noise_omega", self.noise_omega, 0.0, 100.0)
-        check_range("mppi.seed", self.seed, 0, 2**63 - 1)
+        check_fields(self, "mppi.")
         check_range("mppi.top_n", self.top_n, 0, self.samples)
         if not isinstance(self.samples, int) or not isinstance(self.horizon, int):
             raise ValueError("mppi.samples and mppi.horizon must be integers")
@@ -76,30 +69,26 @@ class Limits:
     """Differential-drive limits (Stretch 2 as run in the paper): v in [v_min, v_max], |omega| <= omega_max."""
 
     v_min: float = 0.0
-    v_max: float = 0.33
-    omega_max: float = 1.5
+    v_max: float = ranged(0.33, 0.0, 3.0, low_open=True)
+    omega_max: float = ranged(1.5, 0.0, 10.0, low_open=True)
 
     def __post_init__(self) -> None:
-        check_range("limits.v_max", self.v_max, 0.0, 3.0, low_open=True)
+        check_fields(self, "limits.")
         check_range("limits.v_min", self.v_min, -self.v_max, self.v_max)
-        check_range("limits.omega_max", self.omega_max, 0.0, 10.0, low_open=True)
 
 
 @dataclass(frozen=True)
 class MissionConfig:
     """Traversal mission: cycle between the two robot goals, turn around, wait for go."""
 
-    traversals: int = 6
-    arrival_radius: float = 0.5
-    turn_gain: float = 2.0
-    turn_tolerance: float = 0.1
+    traversals: int = ranged(6, 1, 1_000)
+    arrival_radius: float = ranged(0.5, 0.0, 5.0, low_open=True)
+    turn_gain: float = ranged(2.0, 0.0, 100.0, low_open=True)
+    turn_tolerance: float = ranged(0.1, 0.0, math.pi, low_open=True)
     start_end: int = -1
 
     def __post_init__(self) -> None:
-        check_range("mission.traversals", self.traversals, 1, 1_000)
-        check_range("mission.arrival_radius", self.arrival_radius, 0.0, 5.0, low_open=True)
-        check_range("mission.turn_gain", self.turn_gain, 0.0, 100.0, low_open=True)
-        check_range("mission.turn_tolerance", self.turn_tolerance, 0.0, math.pi, low_open=True)
+        check_fields(self, "mission.")
         if self.start_end not in (-1, 1):
             raise ValueError(f"mission.start_end must be -1 or +1, got {self.start_end!r}")
 
@@ -108,20 +97,15 @@ class MissionConfig:
 class LegibilityConfig:
     """The composite cost J = a_F J_F + a_L J_L and the intent model (paper, Table "Selected parameters")."""
 
-    a_functional: float = 1.0
-    a_legibility: float = 1.0
-    inattention: float = 1.0
-    dpl_hysteresis: float = 0.05
-    sm_field_of_view_deg: float = 120.0
-    sm_range: float = 5.0
+    a_functional: float = ranged(1.0, 0.0, 1e6)
+    a_legibility: float = ranged(1.0, 0.0, 1e6)
+    inattention: float = ranged(1.0, 0.0, math.inf, low_open=True)
+    dpl_hysteresis: float = ranged(0.05, 0.0, 1.0)
+    sm_field_of_view_deg: float = ranged(120.0, 0.0, 180.0, low_open=True)
+    sm_range: float = ranged(5.0, 0.0, 100.0, low_open=True)
 
     def __post_init__(self) -> None:
-        check_range("legibility.a_functional", self.a_functional, 0.0, 1e6)
-        check_range("legibility.a_legibility", self.a_legibility, 0.0, 1e6)
-        check_range("legibility.inattention", self.inattention, 0.0, math.inf, low_open=True)
-        check_range("legibility.dpl_hysteresis", self.dpl_hysteresis, 0.0, 1.0)
-        check_range("legibility.sm_field_of_view_deg", self.sm_field_of_view_deg, 0.0, 180.0, low_open=True)
-        check_range("legibility.sm_range", self.sm_range, 0.0, 100.0, low_open=True)
+        check_fields(self, "legibility.")
 
 
 Polygon = tuple[tuple[float, float], ...]
@@ -146,21 +130,17 @@ class PublishedConfig:
     ``pl_mppi.py``, ``legibility_mppi.py``.
     """
 
-    interaction_distance: float = 5.0
-    interaction_half_angle_deg: float = 120.0
-    history_length: int = 5
-    pl_offset: float = 0.15
-    dpl_offset: float = 0.2
+    interaction_distance: float = ranged(5.0, 0.0, 100.0, low_open=True)
+    interaction_half_angle_deg: float = ranged(120.0, 0.0, 180.0)
+    history_length: int = ranged(5, 1, 1_000)
+    pl_offset: float = ranged(0.15, 0.0, 10.0)
+    dpl_offset: float = ranged(0.2, 0.0, 10.0)
     obstacles: tuple[Polygon, ...] = PUBLISHED_OBSTACLES
 
     def __post_init__(self) -> None:
-        check_range("published.interaction_distance", self.interaction_distance, 0.0, 100.0, low_open=True)
-        check_range("published.interaction_half_angle_deg", self.interaction_half_angle_deg, 0.0, 180.0)
-        check_range("published.history_length", self.history_length, 1, 1_000)
+        check_fields(self, "published.")
         if not isinstance(self.history_length, int):
             raise ValueError(f"published.history_length must be an integer, got {self.history_length!r}")
-        check_range("published.pl_offset", self.pl_offset, 0.0, 10.0)
-        check_range("published.dpl_offset", self.dpl_offset, 0.0, 10.0)
         polygons = tuple(tuple(tuple(float(c) for c in vertex) for vertex in poly) for poly in self.obstacles)
         for poly in polygons:
             if len(poly) < 3 or any(len(v) != 2 or not all(math.isfinite(c) for c in v) for v in poly):

@@ -7,12 +7,10 @@ slower than a walking person, so both reach their ends in comparable time (paper
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
-
-def _positive(name: str, value: float) -> None:
-    if not value > 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
+from controller.validation import check_fields, ranged
 
 
 @dataclass(frozen=True)
@@ -29,17 +27,16 @@ class Hallway:
         lane_offset: lateral offset of the passing-side subgoals from the centreline.
     """
 
-    width: float = 2.0
-    length: float = 5.8
-    robot_goal_y: float = 1.5
-    human_station_y: float = 2.5
-    robot_radius: float = 0.2
-    human_radius: float = 0.25
+    width: float = ranged(2.0, 0.0, math.inf, low_open=True)
+    length: float = ranged(5.8, 0.0, math.inf, low_open=True)
+    robot_goal_y: float = ranged(1.5, 0.0, math.inf, low_open=True)
+    human_station_y: float = ranged(2.5, 0.0, math.inf, low_open=True)
+    robot_radius: float = ranged(0.2, 0.0, math.inf, low_open=True)
+    human_radius: float = ranged(0.25, 0.0, math.inf, low_open=True)
     lane_offset: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("width", "length", "robot_goal_y", "human_station_y", "robot_radius", "human_radius"):
-            _positive(name, getattr(self, name))
+        check_fields(self)
         half_w, half_l = self.width / 2.0, self.length / 2.0
         if self.robot_radius >= half_w:
             raise ValueError(f"robot_radius must be < width/2 = {half_w}, got {self.robot_radius}")
@@ -47,17 +44,14 @@ class Hallway:
             raise ValueError(f"human_radius must be < width/2 = {half_w}, got {self.human_radius}")
         if not self.robot_goal_y + self.robot_radius <= half_l:
             raise ValueError(
-                f"robot_goal_y must be in (0, {half_l - self.robot_radius}] so the robot fits, "
-                f"got {self.robot_goal_y}"
+                f"robot_goal_y must be in (0, {half_l - self.robot_radius}] so the robot fits, got {self.robot_goal_y}"
             )
         if not self.human_station_y + self.human_radius <= half_l:
             raise ValueError(
                 f"human_station_y must be in (0, {half_l - self.human_radius}], got {self.human_station_y}"
             )
         if not 0.0 <= self.lane_offset <= half_w - self.robot_radius:
-            raise ValueError(
-                f"lane_offset must be in [0, {half_w - self.robot_radius}], got {self.lane_offset}"
-            )
+            raise ValueError(f"lane_offset must be in [0, {half_w - self.robot_radius}], got {self.lane_offset}")
 
     @property
     def combined_radius(self) -> float:

@@ -23,7 +23,7 @@ from controller.hallway import PAPER_HALLWAY, Hallway
 from controller.links.base import RobotLink
 from controller.safety import InputWatchdog, clamp_command, predicted_min_separation
 from controller.types import Command, Event, Frame, Observation, Phase
-from controller.validation import check_range
+from controller.validation import check_fields, check_range, ranged
 
 Subscriber = Callable[[Frame], None]
 
@@ -48,30 +48,21 @@ class RunnerConfig:
             e-stop latched (an e-stop is an incident the experimenter resolves, not a timeout); None = no limit.
     """
 
-    rate_hz: float = 20.0
-    staleness: float = 0.25
-    resume_after: float = 0.1
-    v_max: float = 0.33
-    omega_max: float = 1.5
-    robot_speed_limit: float = 1.5
-    human_speed_limit: float = 4.0
-    jump_slack: float = 0.05
-    guard_horizon: float = 0.5
+    rate_hz: float = ranged(20.0, 1.0, 1000.0)
+    staleness: float = ranged(0.25, 0.001, 5.0)
+    resume_after: float = ranged(0.1, 0.0, 10.0)
+    v_max: float = ranged(0.33, 0.0, 5.0)
+    omega_max: float = ranged(1.5, 0.0, 20.0)
+    robot_speed_limit: float = ranged(1.5, 0.01, 20.0)
+    human_speed_limit: float = ranged(4.0, 0.01, 20.0)
+    jump_slack: float = ranged(0.05, 0.0, 5.0)
+    guard_horizon: float = ranged(0.5, 0.0, 5.0)
     auto_go: bool = False
-    auto_go_delay: float = 1.0
+    auto_go_delay: float = ranged(1.0, 0.0, 60.0)
     max_duration: float | None = None
 
     def __post_init__(self) -> None:
-        check_range("rate_hz", self.rate_hz, 1.0, 1000.0)
-        check_range("staleness", self.staleness, 0.001, 5.0)
-        check_range("resume_after", self.resume_after, 0.0, 10.0)
-        check_range("v_max", self.v_max, 0.0, 5.0)
-        check_range("omega_max", self.omega_max, 0.0, 20.0)
-        check_range("robot_speed_limit", self.robot_speed_limit, 0.01, 20.0)
-        check_range("human_speed_limit", self.human_speed_limit, 0.01, 20.0)
-        check_range("jump_slack", self.jump_slack, 0.0, 5.0)
-        check_range("guard_horizon", self.guard_horizon, 0.0, 5.0)
-        check_range("auto_go_delay", self.auto_go_delay, 0.0, 60.0)
+        check_fields(self)
         if self.max_duration is not None:
             check_range("max_duration", self.max_duration, 0.0, 86_400.0)
 

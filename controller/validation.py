@@ -1,11 +1,15 @@
 """The one range check of every setting: a clear ``ValueError`` naming the field and its allowed range.
 
+A configuration dataclass declares each bounded field's range with its default (``ranged``) and checks
+them all in ``__post_init__`` with ``check_fields``; bounds that depend on another field stay explicit.
+
 Booleans and NaN are refused (``True`` is an ``int`` to Python, and NaN compares false with every bound).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import field, fields
 from typing import Any
 
 
@@ -17,3 +21,17 @@ def check_range(name: str, value: Any, low: float, high: float, *, low_open: boo
     if not ok:
         bracket = "(" if low_open else "["
         raise ValueError(f"{name} must be in {bracket}{low}, {high}], got {value!r}")
+
+
+def ranged(default: Any, low: float, high: float, *, low_open: bool = False) -> Any:
+    """A dataclass field with its allowed range, which ``check_fields`` holds it to."""
+    return field(default=default, metadata={"range": (low, high, low_open)})
+
+
+def check_fields(config: Any, prefix: str = "") -> None:
+    """``check_range`` every ``ranged`` field of the dataclass ``config``, in order, named ``prefix + name``."""
+    for f in fields(config):
+        bounds = f.metadata.get("range")
+        if bounds is not None:
+            low, high, low_open = bounds
+            check_range(prefix + f.name, getattr(config, f.name), low, high, low_open=low_open)

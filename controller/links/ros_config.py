@@ -6,7 +6,6 @@ sensor-data QoS in the ``world`` frame, the command type read from the subscribe
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from controller.links.ros_wire import (
@@ -19,17 +18,13 @@ from controller.links.ros_wire import (
     dds_topic_name,
     ros_domain_id,
 )
+from controller.validation import check_fields, ranged
 
 SOURCES = ("tf", "topics")
 RELIABILITY = ("reliable", "best_effort")
 CMD_TYPE_CHOICES = ("auto", *CMD_TYPES)
 # A URDF link name never starts like this, so the mocap body cannot collide with the driver's odom -> base_link.
 DEFAULT_ROBOT_BODY = "mocap_stretch"
-
-
-def _check(name: str, value: float, low: float, high: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value) or not low <= value <= high:
-        raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -74,15 +69,15 @@ class RosLinkConfig:
     pose_reliability: str = SENSOR_DATA_QOS.reliability
     qos_depth: int = DEFAULT_QOS.depth
     pose_qos_depth: int = SENSOR_DATA_QOS.depth
-    sample_hz: float = 120.0
+    sample_hz: float = ranged(120.0, 1.0, 1000.0)
     node_name: str = "hallway_controller"
-    velocity_interval: float = 0.05
+    velocity_interval: float = ranged(0.05, 0.005, 1.0)
     domain_id: int | None = None
     mode_topic: str = STRETCH_DRIVER.mode_topic
     runstop_topic: str = STRETCH_DRIVER.runstop_topic
-    future_tolerance: float = 0.05
-    graph_wait: float = 1.0
-    shutdown_ack_timeout: float = 0.5
+    future_tolerance: float = ranged(0.05, 0.0, 1.0)
+    graph_wait: float = ranged(1.0, 0.0, 30.0)
+    shutdown_ack_timeout: float = ranged(0.5, 0.0, 10.0)
 
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
@@ -96,11 +91,7 @@ class RosLinkConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 1000:
                 raise ValueError(f"{name} must be an integer in [1, 1000], got {value!r}")
-        _check("sample_hz", self.sample_hz, 1.0, 1000.0)
-        _check("velocity_interval", self.velocity_interval, 0.005, 1.0)
-        _check("future_tolerance", self.future_tolerance, 0.0, 1.0)
-        _check("graph_wait", self.graph_wait, 0.0, 30.0)
-        _check("shutdown_ack_timeout", self.shutdown_ack_timeout, 0.0, 10.0)
+        check_fields(self)
         for name in ("cmd_vel_topic", "robot_pose_topic", "mode_topic", "runstop_topic"):
             try:
                 dds_topic_name(getattr(self, name))

@@ -23,7 +23,7 @@ from controller.links.base import Clock, RobotLink, SimClock, WallClock
 from controller.people import Person, PersonParams, load_population
 from controller.prediction import VelocityEstimator
 from controller.types import Command, Event, HumanState, Observation, PoseSample, RobotState, wrap_angle
-from controller.validation import check_range
+from controller.validation import check_fields, check_range, ranged
 
 MAX_HUMANS = 3
 FAULT_KINDS = ("freeze", "nan", "jump")
@@ -56,18 +56,18 @@ class SimConfig:
     seed: int = 0
     participant_seed: int | None = None
     realtime: bool = False
-    mocap_hz: float = 120.0
-    v_max: float = 0.33
-    omega_max: float = 1.5
-    actuation_lag: float = 0.0
-    pose_noise: float = 0.0
-    yaw_noise: float = 0.0
+    mocap_hz: float = ranged(120.0, 20.0, 1000.0)
+    v_max: float = ranged(0.33, 0.01, 2.0)
+    omega_max: float = ranged(1.5, 0.01, 10.0)
+    actuation_lag: float = ranged(0.0, 0.0, 2.0)
+    pose_noise: float = ranged(0.0, 0.0, 0.5)
+    yaw_noise: float = ranged(0.0, 0.0, 1.0)
     humans: int = 1
     distracted: bool = False
     listening: tuple[float, float] | None = None
     participants: tuple[PersonParams, ...] | None = None
     population: str | None = None
-    velocity_interval: float = 0.05
+    velocity_interval: float = ranged(0.05, 0.005, 1.0)
 
     def __post_init__(self) -> None:
         if not isinstance(self.seed, int) or self.seed < 0:
@@ -76,19 +76,13 @@ class SimConfig:
             not isinstance(self.participant_seed, int) or self.participant_seed < 0
         ):
             raise ValueError(f"participant_seed must be an integer >= 0 or None, got {self.participant_seed!r}")
-        check_range("mocap_hz", self.mocap_hz, 20.0, 1000.0)
-        check_range("v_max", self.v_max, 0.01, 2.0)
-        check_range("omega_max", self.omega_max, 0.01, 10.0)
-        check_range("actuation_lag", self.actuation_lag, 0.0, 2.0)
-        check_range("pose_noise", self.pose_noise, 0.0, 0.5)
-        check_range("yaw_noise", self.yaw_noise, 0.0, 1.0)
+        check_fields(self)
         if not isinstance(self.humans, int) or not 0 <= self.humans <= MAX_HUMANS:
             raise ValueError(f"humans must be an integer in [0, {MAX_HUMANS}], got {self.humans!r}")
         if self.participants is not None and len(self.participants) != self.humans:
             raise ValueError(
                 f"participants must hold one entry per human ({self.humans}), got {len(self.participants)}"
             )
-        check_range("velocity_interval", self.velocity_interval, 0.005, 1.0)
         if self.listening is not None:
             if not self.distracted:
                 raise ValueError("listening needs distracted participants (distracted=true)")
