@@ -81,3 +81,29 @@ def test_invalid_robot_pose_stops():
     ctrl.go()
     cmd, dbg = drive(ctrl, (float("nan"), -1.5, math.pi / 2), 0.0)
     assert (cmd.v, cmd.omega) == (0.0, 0.0) and "invalid_observation" in dbg.events
+
+
+def _ranged_fields():
+    from dataclasses import fields
+
+    from controller.config import LegibilityConfig, Limits, MissionConfig, MPPIConfig, PublishedConfig
+    from controller.links.ros_config import RosLinkConfig
+    from controller.links.sim import SimConfig
+    from controller.runner import RunnerConfig
+
+    for cls in (MPPIConfig, Limits, MissionConfig, LegibilityConfig, PublishedConfig, RunnerConfig, SimConfig,
+                RosLinkConfig, Hallway):  # fmt: skip
+        for f in fields(cls):
+            if "range" in f.metadata:
+                yield cls, f.name, f.metadata["range"]
+
+
+@pytest.mark.parametrize(("cls", "name", "bounds"), list(_ranged_fields()), ids=lambda v: getattr(v, "__name__", v))
+def test_every_declared_range_is_enforced_with_the_field_named(cls, name, bounds):
+    low, high, low_open = bounds
+    outside = [math.nan, True, low if low_open else low - 1.0]
+    if math.isfinite(high):
+        outside.append(high + 1.0)
+    for value in outside:
+        with pytest.raises(ValueError, match=rf"\b{name} must be in [\[(]"):
+            cls(**{name: value})
