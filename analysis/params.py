@@ -15,6 +15,17 @@ DC_SENSITIVITY = (0.6, 0.7, 0.8, 0.9, 1.0)
 #: Offsets (m) of the combined radius d0 at which R_robot is also reported (d0 - 0.1, d0 + 0.1).
 D0_SENSITIVITY = (-0.1, 0.1)
 
+# The velocity estimator's settings a MeasureParams carries (its field -> the estimator's), defaults and all.
+_VELOCITY = VelocityEstimator()
+_VELOCITY_FIELDS = {
+    "velocity_method": "method",
+    "velocity_window_s": "window_s",
+    "velocity_cutoff_hz": "cutoff_hz",
+    "velocity_accel_psd": "accel_psd",
+    "velocity_noise_m": "noise_m",
+    "jump_m": "jump_m",
+}
+
 _FRAMES = ("travel", "yaw")
 _CONVENTIONS = ("right", "left")
 
@@ -82,12 +93,12 @@ class MeasureParams:
     common_rate_hz: float = 20.0
     smoothing_window_s: float = 0.5
     smoothing_polyorder: int = 2
-    velocity_method: str = "butterworth"
-    velocity_window_s: float = 0.25
-    velocity_cutoff_hz: float = 4.0
-    velocity_accel_psd: float = 0.05
-    velocity_noise_m: float = 0.002
-    jump_m: float = 0.05
+    velocity_method: str = _VELOCITY.method
+    velocity_window_s: float = _VELOCITY.window_s
+    velocity_cutoff_hz: float = _VELOCITY.cutoff_hz
+    velocity_accel_psd: float = _VELOCITY.accel_psd
+    velocity_noise_m: float = _VELOCITY.noise_m
+    jump_m: float = _VELOCITY.jump_m
     min_speed: float = 0.2
     walk_speed: float = 0.3
     walk_hold_s: float = 0.2
@@ -132,14 +143,7 @@ class MeasureParams:
     @property
     def velocity_estimator(self) -> VelocityEstimator:
         try:
-            return VelocityEstimator(
-                method=self.velocity_method,
-                window_s=self.velocity_window_s,
-                cutoff_hz=self.velocity_cutoff_hz,
-                accel_psd=self.velocity_accel_psd,
-                noise_m=self.velocity_noise_m,
-                jump_m=self.jump_m,
-            )
+            return VelocityEstimator(**{name: getattr(self, field) for field, name in _VELOCITY_FIELDS.items()})
         except ValueError as error:
             raise ValueError(f"velocity_{error}" if not str(error).startswith("jump") else str(error)) from None
 
