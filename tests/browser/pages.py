@@ -17,6 +17,7 @@ from server.app import create_app
 from server.routes.deps import CONSOLE_COOKIE
 from server.study import complete_step, participants, record_consent, skip_step
 from tests.server.api.conftest import make_settings, wait_for
+from tests.server.factories import consent_for
 from tests.server.viewer.serving import serving
 
 CHROMIUM = "/usr/bin/chromium"
@@ -125,12 +126,7 @@ def participant_at(app, step: str = "trial:1", study_id: int = 1, enrolment: dic
     with app.state.services.session() as session:
         participant = participants.enrol_participant(session, study_id, enrolment, actor="test")
         study = participants.study_of(session, participant)
-        record_consent(
-            session,
-            participant.id,
-            {"form_version": study.consent_form_version, "form_sha256": study.consent_form_sha256, "agreed": True},
-            actor="test",
-        )
+        record_consent(session, participant.id, consent_for(study, publish=False), actor="test")
         complete_step(session, participant.id, "instructions", actor="test")
         if step == "trial:1":
             skip_step(session, participant.id, actor="test", reason="practice done earlier")

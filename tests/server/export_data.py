@@ -21,7 +21,7 @@ from sqlmodel import Session
 from controller import Event as FrameEvent
 from controller import Frame
 from db import make_session_factory
-from db.models import Event, FrameChunk, Study
+from db.models import Event, FrameChunk
 from server.robot.frame_store import encode_chunk, record_event, split_by_second
 from server.robot.recorder import Recorder, TrialFrame
 from server.robot.telemetry import TelemetryBus
@@ -39,6 +39,7 @@ from server.study import (
 from server.study import participants as enrolment
 from server.study.presets import STUDY_1
 from server.study.studies import create_study
+from tests.server.factories import consent_for
 
 ACTOR = "experimenter"
 NOTE_TEXT = "NOTE-SECRET-the participant mentioned their knee"
@@ -83,16 +84,6 @@ def store_frames(session: Session, trial_id: int, frames: list[Frame], rows: lis
     session.commit()
 
 
-def _consent(study: Study, publish: bool) -> dict:
-    return {
-        "form_version": study.consent_form_version,
-        "form_sha256": study.consent_form_sha256,
-        "agreed": True,
-        "video_opt_in": False,
-        "publish_opt_in": publish,
-    }
-
-
 def build_study(engine, session: Session, frames: list[Frame], *, name: str | None = None) -> StudyData:
     definition = STUDY_1 if name is None else STUDY_1.model_copy(update={"name": name})
     study = create_study(session, definition, actor=ACTOR)
@@ -104,7 +95,7 @@ def build_study(engine, session: Session, frames: list[Frame], *, name: str | No
         participant = enrolment.enrol_participant(session, study.id, {"code": code}, actor=ACTOR)
         data.codes[code] = participant.id
         data.trials[code] = []
-        record_consent(session, participant.id, _consent(study, publish), actor="tablet")
+        record_consent(session, participant.id, consent_for(study, publish=publish), actor="tablet")
         complete_step(session, participant.id, "instructions", actor=ACTOR)
         practice = prepare_trial(session, participant.id, actor=ACTOR)
         start_trial(session, practice.id, actor=ACTOR)

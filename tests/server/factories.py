@@ -15,6 +15,17 @@ MOCAP_HZ = 120
 CONTROL_HZ = 20
 
 
+def consent_for(study: Study, *, agreed: bool = True, publish: bool = True, video: bool = False) -> dict:
+    """What a tablet sends back for ``study``'s consent form (its version and hash) with these choices."""
+    return {
+        "form_version": study.consent_form_version,
+        "form_sha256": study.consent_form_sha256,
+        "agreed": agreed,
+        "video_opt_in": video,
+        "publish_opt_in": publish,
+    }
+
+
 def simulated_trial_frames(
     seconds: float = 80.0, *, n_rollouts: int = 10, horizon: int = 10, humans: int = 1, seed: int = 0
 ) -> list[Frame]:

@@ -31,6 +31,7 @@ from server.study.presets import STUDY_1, STUDY_2
 from server.study.studies import create_study
 from tests.analysis.builders import back_and_forth_trial
 from tests.server.export_data import FINAL_PAGE, chunk_rows, store_frames
+from tests.server.factories import consent_for
 
 ACTOR = "experimenter"
 VARIANTS = 6
@@ -96,14 +97,7 @@ class ReportStudy:
 
 def run_participant(session: Session, study, code: str, rng, *, stop_after: int | None = None) -> int:
     participant = enrolment.enrol_participant(session, study.id, {"code": code}, actor=ACTOR)
-    consent = {
-        "form_version": study.consent_form_version,
-        "form_sha256": study.consent_form_sha256,
-        "agreed": True,
-        "video_opt_in": False,
-        "publish_opt_in": True,
-    }
-    record_consent(session, participant.id, consent, actor="tablet")
+    record_consent(session, participant.id, consent_for(study), actor="tablet")
     complete_step(session, participant.id, "instructions", actor=ACTOR)
     practice = prepare_trial(session, participant.id, actor=ACTOR)
     start_trial(session, practice.id, actor=ACTOR)

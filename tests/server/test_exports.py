@@ -510,16 +510,11 @@ def test_between_subjects_level_and_quiz_scores_reach_the_wide_table(session):
     from server.study.presets import STUDY_2, with_post_trial_quiz
     from server.study.studies import create_study
     from tests.server.export_data import post_trial_page
+    from tests.server.factories import consent_for
 
     study = create_study(session, with_post_trial_quiz(STUDY_2), actor=ACTOR)
     participant = enrolment.enrol_participant(session, study.id, {"between_level": "distraction"}, actor=ACTOR)
-    consent = {
-        "form_version": study.consent_form_version,
-        "form_sha256": study.consent_form_sha256,
-        "agreed": True,
-        "publish_opt_in": True,
-    }
-    record_consent(session, participant.id, consent, actor="tablet")
+    record_consent(session, participant.id, consent_for(study), actor="tablet")
     complete_step(session, participant.id, "instructions", actor=ACTOR)
     for _ in range(2):  # practice, then trial 1 (no frames recorded for either)
         trial = prepare_trial(session, participant.id, actor=ACTOR)

@@ -13,8 +13,8 @@ from server.study import record_consent
 from server.study.counterbalance import balanced_latin_square
 from server.study.presets import STUDY_1, STUDY_2
 from server.study.studies import create_study, list_studies
-from tests.server.factories import simulated_trial_frames
-from tests.server.test_protocol import ACTOR, advance_to, consent_for
+from tests.server.factories import consent_for, simulated_trial_frames
+from tests.server.test_protocol import ACTOR, advance_to
 
 SQUARE = balanced_latin_square(["GL", "PL", "DPL", "SM", "NL"])
 

@@ -36,6 +36,7 @@ from server.study import participants as enrolment
 from server.study.consent import declined
 from server.study.presets import STUDY_1, STUDY_2, with_post_trial_quiz
 from server.study.studies import create_study
+from tests.server.factories import consent_for
 
 ACTOR = "experimenter"
 
@@ -57,16 +58,6 @@ def post_trial_page(value: int = 5) -> dict:
 
 
 FINAL_PAGE = {"demographics": {"age": 24, "gender": "prefer_not_to_say", "robotics_familiarity": 3}}
-
-
-def consent_for(study, agreed: bool = True) -> dict:
-    return {
-        "form_version": study.consent_form_version,
-        "form_sha256": study.consent_form_sha256,
-        "agreed": agreed,
-        "video_opt_in": False,
-        "publish_opt_in": True,
-    }
 
 
 @pytest.fixture
@@ -356,9 +347,7 @@ def test_controller_config_must_match_the_condition(session, study1, participant
     with pytest.raises(InvalidInputError, match="controller_config.strategy") as caught:
         prepare_trial(session, participant.id, actor=ACTOR, controller_config={"strategy": "SM"})
     assert caught.value.allowed == "GL"
-    trial = prepare_trial(
-        session, participant.id, actor=ACTOR, controller_config={"strategy": "GL", "samples": 250}
-    )
+    trial = prepare_trial(session, participant.id, actor=ACTOR, controller_config={"strategy": "GL", "samples": 250})
     assert trial.controller_config == {"strategy": "GL", "profile": "paper", "traversals": 6, "samples": 250}
 
 
@@ -402,9 +391,7 @@ def test_optional_post_trial_quiz_is_due_only_for_distraction_and_per_trial(sess
         submit_questionnaire(session, calm.id, "questionnaire:1", page, actor="tablet")
     advance_to(session, study, distracted.id, "questionnaire:1")
     answer_questionnaire(session, distracted.id, page)
-    assert step_scores(session, distracted.id, "questionnaire:1")["distraction_quiz_a"] == {
-        "correct": 3.0
-    }
+    assert step_scores(session, distracted.id, "questionnaire:1")["distraction_quiz_a"] == {"correct": 3.0}
 
 
 def test_study_2_preset_runs_the_listening_task_in_the_trial_not_after_it(session):

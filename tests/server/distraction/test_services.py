@@ -18,6 +18,7 @@ from server.study.distraction.events import PhoneEventIn
 from server.study.presets import STUDY_2
 from server.study.studies import create_study
 from tests.server.distraction.materials import passage_body
+from tests.server.factories import consent_for
 
 ACTOR = "test"
 
@@ -41,8 +42,7 @@ def study(session, tmp_path):
 
 
 def _start_trial_one(session, study, participant):
-    consent = {"form_version": study.consent_form_version, "form_sha256": study.consent_form_sha256, "agreed": True}
-    record_consent(session, participant.id, consent, actor=ACTOR)
+    record_consent(session, participant.id, consent_for(study, publish=False), actor=ACTOR)
     complete_step(session, participant.id, "instructions", actor=ACTOR)
     skip_step(session, participant.id, actor=ACTOR, reason="no practice in this test")
     trial = prepare_trial(session, participant.id, actor=ACTOR)
