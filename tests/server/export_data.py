@@ -31,7 +31,6 @@ from server.study import (
     interrupt_trial,
     prepare_trial,
     present_questionnaire,
-    record_consent,
     repeat_trial,
     start_trial,
     submit_questionnaire,
@@ -39,7 +38,7 @@ from server.study import (
 from server.study import participants as enrolment
 from server.study.presets import STUDY_1
 from server.study.studies import create_study
-from tests.server.factories import consent_for
+from tests.server.factories import run_trial, through_instructions
 
 ACTOR = "experimenter"
 NOTE_TEXT = "NOTE-SECRET-the participant mentioned their knee"
@@ -95,12 +94,10 @@ def build_study(engine, session: Session, frames: list[Frame], *, name: str | No
         participant = enrolment.enrol_participant(session, study.id, {"code": code}, actor=ACTOR)
         data.codes[code] = participant.id
         data.trials[code] = []
-        record_consent(session, participant.id, consent_for(study, publish=publish), actor="tablet")
-        complete_step(session, participant.id, "instructions", actor=ACTOR)
-        practice = prepare_trial(session, participant.id, actor=ACTOR)
-        start_trial(session, practice.id, actor=ACTOR)
-        store_frames(session, practice.id, practice_frames, practice_rows)
-        finish_trial(session, practice.id, actor=ACTOR)
+        through_instructions(session, study, participant.id, publish=publish)
+        practice = run_trial(
+            session, participant.id, during=lambda t: store_frames(session, t.id, practice_frames, practice_rows)
+        )
         data.trials[code].append(practice.id)
         data.recorded[practice.id] = len(practice_frames)
         n_trials = 1 if code == "P003" else len(participant.condition_order)

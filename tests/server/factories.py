@@ -10,6 +10,7 @@ from sqlmodel import Session, func, select
 
 from controller import Command, Debug, Event, Frame, HumanState, Observation, Phase, PoseSample, RobotState
 from db.models import Participant, Study, Trial
+from server.study import complete_step, finish_trial, prepare_trial, record_consent, start_trial
 
 MOCAP_HZ = 120
 CONTROL_HZ = 20
@@ -24,6 +25,24 @@ def consent_for(study: Study, *, agreed: bool = True, publish: bool = True, vide
         "video_opt_in": video,
         "publish_opt_in": publish,
     }
+
+
+def through_instructions(
+    session: Session, study: Study, participant_id: int, *, publish: bool = True, actor: str = "experimenter"
+) -> None:
+    """The participant consents on the tablet (``consent_for(study, publish=publish)``) and ``actor`` marks
+    the instructions read."""
+    record_consent(session, participant_id, consent_for(study, publish=publish), actor="tablet")
+    complete_step(session, participant_id, "instructions", actor=actor)
+
+
+def run_trial(session: Session, participant_id: int, *, during=None, actor: str = "experimenter") -> Trial:
+    """Prepare, start and finish the participant's next trial; ``during(trial)`` runs while it runs."""
+    trial = prepare_trial(session, participant_id, actor=actor)
+    start_trial(session, trial.id, actor=actor)
+    if during is not None:
+        during(trial)
+    return finish_trial(session, trial.id, actor=actor)
 
 
 def simulated_trial_frames(

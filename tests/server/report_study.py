@@ -19,11 +19,7 @@ from controller import Command, Frame, HumanState, Observation, PoseSample, Robo
 from controller import Event as FrameEvent
 from server.study import (
     complete_step,
-    finish_trial,
-    prepare_trial,
     present_questionnaire,
-    record_consent,
-    start_trial,
     submit_questionnaire,
 )
 from server.study import participants as enrolment
@@ -31,7 +27,7 @@ from server.study.presets import STUDY_1, STUDY_2
 from server.study.studies import create_study
 from tests.analysis.builders import back_and_forth_trial
 from tests.server.export_data import FINAL_PAGE, chunk_rows, store_frames
-from tests.server.factories import consent_for
+from tests.server.factories import run_trial, through_instructions
 
 ACTOR = "experimenter"
 VARIANTS = 6
@@ -97,18 +93,12 @@ class ReportStudy:
 
 def run_participant(session: Session, study, code: str, rng, *, stop_after: int | None = None) -> int:
     participant = enrolment.enrol_participant(session, study.id, {"code": code}, actor=ACTOR)
-    record_consent(session, participant.id, consent_for(study), actor="tablet")
-    complete_step(session, participant.id, "instructions", actor=ACTOR)
-    practice = prepare_trial(session, participant.id, actor=ACTOR)
-    start_trial(session, practice.id, actor=ACTOR)
-    finish_trial(session, practice.id, actor=ACTOR)
+    through_instructions(session, study, participant.id)
+    run_trial(session, participant.id)  # the practice round
     order = participant.condition_order[:stop_after] if stop_after else participant.condition_order
     for condition in order:
-        trial = prepare_trial(session, participant.id, actor=ACTOR)
-        start_trial(session, trial.id, actor=ACTOR)
         frames, rows = recorded_trial(int(rng.integers(VARIANTS)))
-        store_frames(session, trial.id, frames, rows)
-        finish_trial(session, trial.id, actor=ACTOR)
+        run_trial(session, participant.id, during=lambda trial, f=frames, r=rows: store_frames(session, trial.id, f, r))
         shown = present_questionnaire(session, participant.id, actor=ACTOR)
         page = _page(condition, rng)
         for presented in shown.instruments:  # the distraction quiz: the first choice of every item

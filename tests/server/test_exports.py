@@ -497,29 +497,21 @@ def test_hallway_export_command_writes_and_reports(populated, data, tmp_path, ca
 
 
 def test_between_subjects_level_and_quiz_scores_reach_the_wide_table(session):
+    from server.study import participants as enrolment
     from server.study import (
-        complete_step,
-        finish_trial,
-        prepare_trial,
         present_questionnaire,
-        record_consent,
-        start_trial,
         submit_questionnaire,
     )
-    from server.study import participants as enrolment
     from server.study.presets import STUDY_2, with_post_trial_quiz
     from server.study.studies import create_study
     from tests.server.export_data import post_trial_page
-    from tests.server.factories import consent_for
+    from tests.server.factories import run_trial, through_instructions
 
     study = create_study(session, with_post_trial_quiz(STUDY_2), actor=ACTOR)
     participant = enrolment.enrol_participant(session, study.id, {"between_level": "distraction"}, actor=ACTOR)
-    record_consent(session, participant.id, consent_for(study), actor="tablet")
-    complete_step(session, participant.id, "instructions", actor=ACTOR)
+    through_instructions(session, study, participant.id)
     for _ in range(2):  # practice, then trial 1 (no frames recorded for either)
-        trial = prepare_trial(session, participant.id, actor=ACTOR)
-        start_trial(session, trial.id, actor=ACTOR)
-        finish_trial(session, trial.id, actor=ACTOR)
+        run_trial(session, participant.id)
     page = present_questionnaire(session, participant.id, actor=ACTOR)
     answers = post_trial_page(participant.code, 1, 4) | {
         "distraction_quiz_a": {"q1": "clock", "q2": "dark", "q3": "month"}

@@ -36,7 +36,7 @@ from server.study import participants as enrolment
 from server.study.consent import declined
 from server.study.presets import STUDY_1, STUDY_2, with_post_trial_quiz
 from server.study.studies import create_study
-from tests.server.factories import consent_for
+from tests.server.factories import consent_for, run_trial
 
 ACTOR = "experimenter"
 
@@ -68,12 +68,6 @@ def study1(session):
 @pytest.fixture
 def participant(session, study1):
     return enrolment.enrol_participant(session, study1.id, actor=ACTOR)
-
-
-def run_trial(session, participant_id: int) -> Trial:
-    trial = prepare_trial(session, participant_id, actor=ACTOR)
-    start_trial(session, trial.id, actor=ACTOR)
-    return finish_trial(session, trial.id, actor=ACTOR)
 
 
 def answer_questionnaire(session, participant_id: int, page: dict) -> list[Response]:
