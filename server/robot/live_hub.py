@@ -20,12 +20,13 @@ from collections import deque
 from typing import Any
 
 from controller import jsonable
+from server.robot.telemetry import BusReader
 
 log = logging.getLogger("hallway.live")
 EVENT_KINDS = frozenset(
     {"ready", "go", "estop", "estop_reset", "trial_end", "traversal_start", "traversal_end", "mission_done",
      "input_fault", "inputs_ok", "controller_error", "link_error", "separation_guard", "contact", "stop_requested"}
-)
+)  # fmt: skip
 TABLET_EVENTS = frozenset({"go"})
 
 
@@ -97,23 +98,16 @@ class LiveHub:
         self.services = services
         self.consoles: set[_Client] = set()
         self.tablets: set[_Client] = set()
-        self._subscription = None
-        self._thread: threading.Thread | None = None
-        self._stopping = threading.Event()
+        self._reader = BusReader(self._take, thread_name="live-hub", join_s=2.0)
+        self._last_status = 0.0
         self._status_dirty = threading.Event()
         self._clients_lock = threading.Lock()
 
     def start(self) -> None:
-        self._subscription = self.services.bus.subscribe("console", mode="latest", maxlen=512)
-        self._thread = threading.Thread(target=self._pump, name="live-hub", daemon=True)
-        self._thread.start()
+        self._reader.start(self.services.bus, "console", mode="latest", maxlen=512)
 
     def stop(self) -> None:
-        self._stopping.set()
-        if self._subscription is not None:
-            self._subscription.close()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
+        self._reader.stop()
 
     # ------------------------------------------------------------------ from any thread
     def status_changed(self) -> None:
@@ -141,37 +135,41 @@ class LiveHub:
             status["recorder"] = {k: recorder.status().get(k) for k in ("backlog", "pending", "errors", "running")}
         return json.dumps(jsonable({"type": "status", "status": status}))
 
-    def _pump(self) -> None:
-        last_status = 0.0
-        while not self._stopping.is_set():
-            items = self._subscription.get(timeout=0.2) if self._subscription else []
-            now = time.monotonic()
-            if self._status_dirty.is_set() or now - last_status > 1.0:
-                self._status_dirty.clear()
-                last_status = now
-                if self.consoles:
-                    self._call(self._dispatch_status, self._status_text())
-            frames = [item for item in items if hasattr(item, "frame")]
-            if not frames or not (self.consoles or self.tablets):
-                continue
-            events = [
-                (item, event) for item in frames for event in item.frame.events if event.kind in EVENT_KINDS
-            ]
-            try:
-                text = json.dumps(frame_summary(frames[-1]), allow_nan=False)
-            except (TypeError, ValueError):
-                log.exception("live: frame not serialisable")
-                continue
-            event_texts = [
-                (
-                    getattr(item, "participant_id", None),
-                    event.kind,
-                    json.dumps(jsonable({"type": "event", "trial_id": item.trial_id, "kind": event.kind,
-                                         "t": event.t, "payload": event.payload})),
-                )
-                for item, event in events
-            ]
-            self._call(self._dispatch_frame, text, event_texts)
+    def _take(self, items: list) -> None:
+        now = time.monotonic()
+        if self._status_dirty.is_set() or now - self._last_status > 1.0:
+            self._status_dirty.clear()
+            self._last_status = now
+            if self.consoles:
+                self._call(self._dispatch_status, self._status_text())
+        frames = [item for item in items if hasattr(item, "frame")]
+        if not frames or not (self.consoles or self.tablets):
+            return
+        events = [(item, event) for item in frames for event in item.frame.events if event.kind in EVENT_KINDS]
+        try:
+            text = json.dumps(frame_summary(frames[-1]), allow_nan=False)
+        except (TypeError, ValueError):
+            log.exception("live: frame not serialisable")
+            return
+        event_texts = [
+            (
+                getattr(item, "participant_id", None),
+                event.kind,
+                json.dumps(
+                    jsonable(
+                        {
+                            "type": "event",
+                            "trial_id": item.trial_id,
+                            "kind": event.kind,
+                            "t": event.t,
+                            "payload": event.payload,
+                        }
+                    )
+                ),
+            )
+            for item, event in events
+        ]
+        self._call(self._dispatch_frame, text, event_texts)
 
     # ------------------------------------------------------------------ on the event loop
     def _here(self, clients: set[_Client]) -> list[_Client]:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import threading
 from collections import deque
+from collections.abc import Callable
 from typing import Any, Literal
 
 Mode = Literal["all", "latest"]
@@ -104,3 +105,33 @@ class TelemetryBus:
     def _remove(self, subscription: Subscription) -> None:
         with self._lock:
             self._subscriptions = [s for s in self._subscriptions if s is not subscription]
+
+
+class BusReader:
+    """A daemon thread that hands what one bus subscription delivers to ``handle(items)`` until ``stop``.
+
+    ``handle`` runs at least every ``poll_s`` seconds, with an empty list when nothing came, so it can
+    do periodic work as well.
+    """
+
+    def __init__(self, handle: Callable[[list[Any]], None], *, thread_name: str, join_s: float, poll_s: float = 0.2):
+        self._handle, self._thread_name, self._join_s, self._poll_s = handle, thread_name, join_s, poll_s
+        self._stopping = threading.Event()
+        self._subscription: Subscription | None = None
+        self._thread: threading.Thread | None = None
+
+    def start(self, bus: TelemetryBus, name: str, *, mode: Mode = "latest", maxlen: int = 1) -> None:
+        self._subscription = bus.subscribe(name, mode=mode, maxlen=maxlen)
+        self._thread = threading.Thread(target=self._run, name=self._thread_name, daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stopping.set()
+        if self._subscription is not None:
+            self._subscription.close()
+        if self._thread is not None:
+            self._thread.join(timeout=self._join_s)
+
+    def _run(self) -> None:
+        while not self._stopping.is_set():
+            self._handle(self._subscription.get(timeout=self._poll_s))

@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass, field
 
 from db.models import Participant, Trial
+from server.robot.telemetry import BusReader
 from server.study.distraction import phone
 from server.study.distraction.assignment import trial_task
 from server.study.distraction.events import PhoneEventIn, record_events
@@ -45,21 +46,13 @@ class DistractionLive:
         self.sim_phone = SimPhoneConfig.model_validate(raw) if raw and settings.robot_link == "sim" else None
         self._clocks: dict[int, _TrialClock] = {}
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._subscription = None
-        self._thread: threading.Thread | None = None
+        self._reader = BusReader(self._take, thread_name="distraction-live", join_s=5.0)
 
     def start(self) -> None:
-        self._subscription = self.services.bus.subscribe("distraction", mode="all")
-        self._thread = threading.Thread(target=self._run, name="distraction-live", daemon=True)
-        self._thread.start()
+        self._reader.start(self.services.bus, "distraction", mode="all")
 
     def stop(self) -> None:
-        self._stop.set()
-        if self._subscription is not None:
-            self._subscription.close()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
+        self._reader.stop()
 
     # ------------------------------------------------------------------ clock
     def now(self, trial_id: int) -> float | None:
@@ -77,33 +70,29 @@ class DistractionLive:
             return None if clock is None else clock.go_t
 
     # ------------------------------------------------------------------ thread
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            items = self._subscription.get(timeout=0.2)
-            touched = set()
-            for item in items:
-                frame = getattr(item, "frame", None)
-                trial_id = getattr(item, "trial_id", None)
-                if frame is None or trial_id is None:
-                    continue
-                touched.add(trial_id)
-                went = any(event.kind == "go" for event in frame.events)
-                first_go = False
-                with self._lock:
-                    clock = self._clocks.get(trial_id)
-                    if clock is None:
-                        clock = self._clocks[trial_id] = _TrialClock(
-                            frame.t, getattr(item, "emitted_at", 0) or time.time()
-                        )
-                        while len(self._clocks) > KEEP_TRIALS:
-                            self._clocks.pop(next(iter(self._clocks)))
-                    clock.t, clock.wall = frame.t, getattr(item, "emitted_at", 0) or time.time()
-                    if went and clock.go_t is None:  # the trial's go: later gos start later traversals
-                        clock.go_t, first_go = frame.t, True
-                if first_go and self.sim_phone is not None:
-                    self._plan_simulated(trial_id, frame.t)
-            for trial_id in touched:
-                self._send_due(trial_id)
+    def _take(self, items: list) -> None:
+        touched = set()
+        for item in items:
+            frame = getattr(item, "frame", None)
+            trial_id = getattr(item, "trial_id", None)
+            if frame is None or trial_id is None:
+                continue
+            touched.add(trial_id)
+            went = any(event.kind == "go" for event in frame.events)
+            first_go = False
+            with self._lock:
+                clock = self._clocks.get(trial_id)
+                if clock is None:
+                    clock = self._clocks[trial_id] = _TrialClock(frame.t, getattr(item, "emitted_at", 0) or time.time())
+                    while len(self._clocks) > KEEP_TRIALS:
+                        self._clocks.pop(next(iter(self._clocks)))
+                clock.t, clock.wall = frame.t, getattr(item, "emitted_at", 0) or time.time()
+                if went and clock.go_t is None:  # the trial's go: later gos start later traversals
+                    clock.go_t, first_go = frame.t, True
+            if first_go and self.sim_phone is not None:
+                self._plan_simulated(trial_id, frame.t)
+        for trial_id in touched:
+            self._send_due(trial_id)
 
     def _plan_simulated(self, trial_id: int, go_t: float) -> None:
         try:
