@@ -6,7 +6,6 @@ import importlib.util
 import math
 import sys
 import time
-from dataclasses import dataclass, field
 
 import pytest
 
@@ -22,74 +21,24 @@ from controller.links.ros2_msgs import (
     yaw_from_quaternion,
 )
 from controller.types import Command
+from tests.controller.rclpy_standins import message_classes
 
 HAVE_RCLPY = importlib.util.find_spec("rclpy") is not None
 NO_ROS = "rclpy is not importable: source /opt/ros/<distro>/setup.bash to run the ROS 2 node tests"
 
 
-# Plain stand-ins with the field names of builtin_interfaces / std_msgs / geometry_msgs messages.
-@dataclass
-class Time:
-    sec: int = 0
-    nanosec: int = 0
+# Humble's message classes, generated from their definitions with rclpy's typed fields.
+MSG = message_classes("humble")
+Time = MSG["builtin_interfaces/msg/Time"]
+Header = MSG["std_msgs/msg/Header"]
+Vector3, Point = MSG["geometry_msgs/msg/Vector3"], MSG["geometry_msgs/msg/Point"]
+Quaternion, Pose, PoseStamped = (MSG[f"geometry_msgs/msg/{n}"] for n in ("Quaternion", "Pose", "PoseStamped"))
+Twist, TwistStamped = MSG["geometry_msgs/msg/Twist"], MSG["geometry_msgs/msg/TwistStamped"]
+Transform, TransformStamped = MSG["geometry_msgs/msg/Transform"], MSG["geometry_msgs/msg/TransformStamped"]
 
 
-@dataclass
-class Header:
-    stamp: Time = field(default_factory=Time)
-    frame_id: str = ""
-
-
-@dataclass
-class Vector3:
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-
-
-@dataclass
-class Quaternion:
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-    w: float = 1.0
-
-
-@dataclass
-class Twist:
-    linear: Vector3 = field(default_factory=Vector3)
-    angular: Vector3 = field(default_factory=Vector3)
-
-
-@dataclass
-class TwistStamped:
-    header: Header = field(default_factory=Header)
-    twist: Twist = field(default_factory=Twist)
-
-
-@dataclass
-class Pose:
-    position: Vector3 = field(default_factory=Vector3)
-    orientation: Quaternion = field(default_factory=Quaternion)
-
-
-@dataclass
-class PoseStamped:
-    header: Header = field(default_factory=Header)
-    pose: Pose = field(default_factory=Pose)
-
-
-@dataclass
-class Transform:
-    translation: Vector3 = field(default_factory=Vector3)
-    rotation: Quaternion = field(default_factory=Quaternion)
-
-
-@dataclass
-class TransformStamped:
-    header: Header = field(default_factory=Header)
-    child_frame_id: str = ""
-    transform: Transform = field(default_factory=Transform)
+def _quaternion(yaw: float):
+    return Quaternion(**dict(zip("xyzw", quaternion_from_yaw(yaw), strict=True)))
 
 
 @pytest.mark.parametrize("yaw", [0.0, 0.3, -1.2, math.pi / 2, -math.pi / 2, 3.0, -3.0, math.pi])
@@ -125,14 +74,14 @@ def test_stamps_convert_both_ways_with_nanosecond_range():
     assert seconds_to_stamp(0.9999999999) == (1, 0)
     sec, ns = seconds_to_stamp(1_700_000_000.123456789)
     assert 0 <= ns < 1_000_000_000
-    assert stamp_to_seconds(Time(sec, ns)) == pytest.approx(1_700_000_000.123456789, abs=1e-6)
-    assert stamp_to_seconds(Time(3, 500_000_000)) == 3.5
+    assert stamp_to_seconds(Time(sec=sec, nanosec=ns)) == pytest.approx(1_700_000_000.123456789, abs=1e-6)
+    assert stamp_to_seconds(Time(sec=3, nanosec=500_000_000)) == 3.5
     with pytest.raises(ValueError, match="seconds"):
         seconds_to_stamp(-1.0)
 
 
 def test_twist_stamped_is_filled_as_the_base_expects():
-    msg = TwistStamped(twist=Twist(Vector3(9, 9, 9), Vector3(9, 9, 9)))
+    msg = TwistStamped(twist=Twist(linear=Vector3(x=9.0, y=9.0, z=9.0), angular=Vector3(x=9.0, y=9.0, z=9.0)))
     fill_twist_stamped(msg, Command(0.25, -0.8), (42, 5), "base_link")
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id) == (42, 5, "base_link")
     assert (msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z) == (0.25, 0.0, 0.0)
@@ -141,10 +90,16 @@ def test_twist_stamped_is_filled_as_the_base_expects():
 
 
 def test_pose_messages_to_planar_poses():
-    q = Quaternion(*quaternion_from_yaw(1.0))
-    ps = PoseStamped(Header(Time(10, 500_000_000), "map"), Pose(Vector3(1.0, -2.0, 1.7), q))
+    ps = PoseStamped(
+        header=Header(stamp=Time(sec=10, nanosec=500_000_000), frame_id="map"),
+        pose=Pose(position=Point(x=1.0, y=-2.0, z=1.7), orientation=_quaternion(1.0)),
+    )
     assert pose2d_from_pose_stamped(ps) == pytest.approx((10.5, 1.0, -2.0, 1.0))
-    tf = TransformStamped(Header(Time(11, 0), "map"), "human_1", Transform(Vector3(0.3, 2.5, 1.8), q))
+    tf = TransformStamped(
+        header=Header(stamp=Time(sec=11, nanosec=0), frame_id="map"),
+        child_frame_id="human_1",
+        transform=Transform(translation=Vector3(x=0.3, y=2.5, z=1.8), rotation=_quaternion(1.0)),
+    )
     assert pose2d_from_transform(tf) == pytest.approx((11.0, 0.3, 2.5, 1.0))
 
 
