@@ -23,15 +23,26 @@ def check_range(name: str, value: Any, low: float, high: float, *, low_open: boo
         raise ValueError(f"{name} must be in {bracket}{low}, {high}], got {value!r}")
 
 
-def ranged(default: Any, low: float, high: float, *, low_open: bool = False) -> Any:
-    """A dataclass field with its allowed range, which ``check_fields`` holds it to."""
-    return field(default=default, metadata={"range": (low, high, low_open)})
+def check_int(name: str, value: Any, low: int, high: int) -> None:
+    """Raise unless ``value`` is an integer (a bool is not) with ``low <= value <= high``."""
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+
+
+def ranged(default: Any, low: float, high: float, *, low_open: bool = False, integer: bool = False) -> Any:
+    """A dataclass field with its allowed range (whole numbers only with ``integer``), which
+    ``check_fields`` holds it to."""
+    return field(default=default, metadata={"range": (low, high, low_open), "integer": integer})
 
 
 def check_fields(config: Any, prefix: str = "") -> None:
     """``check_range`` every ``ranged`` field of the dataclass ``config``, in order, named ``prefix + name``."""
     for f in fields(config):
         bounds = f.metadata.get("range")
-        if bounds is not None:
-            low, high, low_open = bounds
+        if bounds is None:
+            continue
+        low, high, low_open = bounds
+        if f.metadata["integer"]:
+            check_int(prefix + f.name, getattr(config, f.name), low, high)
+        else:
             check_range(prefix + f.name, getattr(config, f.name), low, high, low_open=low_open)

@@ -18,7 +18,7 @@ from controller.links.ros_wire import (
     dds_topic_name,
     ros_domain_id,
 )
-from controller.validation import check_fields, ranged
+from controller.validation import check_fields, check_int, ranged
 
 SOURCES = ("tf", "topics")
 RELIABILITY = ("reliable", "best_effort")
@@ -88,9 +88,7 @@ class RosLinkConfig:
             if getattr(self, name) not in RELIABILITY:
                 raise ValueError(f"{name} must be one of {RELIABILITY}, got {getattr(self, name)!r}")
         for name in ("qos_depth", "pose_qos_depth"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 1000:
-                raise ValueError(f"{name} must be an integer in [1, 1000], got {value!r}")
+            check_int(name, getattr(self, name), 1, 1000)
         check_fields(self)
         for name in ("cmd_vel_topic", "robot_pose_topic", "mode_topic", "runstop_topic"):
             try:

@@ -14,6 +14,8 @@ import os
 import re
 from dataclasses import dataclass
 
+from controller.validation import check_int
+
 TOPIC_PREFIX = "rt"
 MAX_DOMAIN_ID = 232  # the largest id whose RTPS ports stay below 65535 with ROS 2's default port mapping
 
@@ -60,8 +62,7 @@ def ros_domain_id(value: int | None = None, environ: dict[str, str] | None = Non
             value = int(raw)
         except ValueError as exc:
             raise ValueError(f"ROS_DOMAIN_ID must be an integer in [0, {MAX_DOMAIN_ID}], got {raw!r}") from exc
-    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_DOMAIN_ID:
-        raise ValueError(f"domain_id must be an integer in [0, {MAX_DOMAIN_ID}], got {value!r}")
+    check_int("domain_id", value, 0, MAX_DOMAIN_ID)
     return value
 
 

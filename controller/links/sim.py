@@ -23,7 +23,7 @@ from controller.links.base import Clock, RobotLink, SimClock, WallClock
 from controller.people import Person, PersonParams, load_population
 from controller.prediction import VelocityEstimator
 from controller.types import Command, Event, HumanState, Observation, PoseSample, RobotState, wrap_angle
-from controller.validation import check_fields, check_range, ranged
+from controller.validation import check_fields, check_int, check_range, ranged
 
 MAX_HUMANS = 3
 FAULT_KINDS = ("freeze", "nan", "jump")
@@ -77,8 +77,7 @@ class SimConfig:
         ):
             raise ValueError(f"participant_seed must be an integer >= 0 or None, got {self.participant_seed!r}")
         check_fields(self)
-        if not isinstance(self.humans, int) or not 0 <= self.humans <= MAX_HUMANS:
-            raise ValueError(f"humans must be an integer in [0, {MAX_HUMANS}], got {self.humans!r}")
+        check_int("humans", self.humans, 0, MAX_HUMANS)
         if self.participants is not None and len(self.participants) != self.humans:
             raise ValueError(
                 f"participants must hold one entry per human ({self.humans}), got {len(self.participants)}"
