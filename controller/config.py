@@ -14,13 +14,7 @@ import math
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
-from controller.validation import check_fields, check_range, ranged
-
-
-def _choice(section: str, name: str, value: Any, allowed: tuple[str, ...]) -> None:
-    if value not in allowed:
-        raise ValueError(f"{section}.{name} must be one of {list(allowed)}, got {value!r}")
-
+from controller.validation import check_choice, check_fields, check_range, ranged
 
 PROFILES = ("paper", "tuned")
 # "elapsed": shift the mean by the time since the last solve; "step": one whole step per solve,
@@ -55,8 +49,8 @@ class MPPIConfig:
     def __post_init__(self) -> None:
         check_fields(self, "mppi.")
         check_range("mppi.top_n", self.top_n, 0, self.samples)
-        _choice("mppi", "warm_start", self.warm_start, WARM_STARTS)
-        _choice("mppi", "initial_mean", self.initial_mean, INITIAL_MEANS)
+        check_choice("mppi.warm_start", self.warm_start, WARM_STARTS)
+        check_choice("mppi.initial_mean", self.initial_mean, INITIAL_MEANS)
         for name in ("nominal_sample", "control_cost"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"mppi.{name} must be true or false, got {getattr(self, name)!r}")
@@ -167,7 +161,7 @@ class ControllerConfig:
     critics: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        _choice("controller", "profile", self.profile, PROFILES)
+        check_choice("controller.profile", self.profile, PROFILES)
 
     def with_overrides(self, **overrides: Any) -> ControllerConfig:
         """Apply flat overrides such as ``samples=2000`` or ``inattention=4.0``; unknown names raise."""

@@ -25,6 +25,7 @@ from controller.profiles import profile_config
 from controller.published import PublishedObjective
 from controller.strategies import LANES, STRATEGIES, IntentChoice, Scene, lane_of_side, make_strategy
 from controller.types import Command, Debug, HumanState, Observation, Phase
+from controller.validation import check_choice
 
 
 def step_weights(horizon: int) -> torch.Tensor:
@@ -45,8 +46,6 @@ class Controller:
     """One strategy driving the traversal mission. Not thread-safe except :meth:`go`."""
 
     def __init__(self, config: ControllerConfig, hallway: Hallway = PAPER_HALLWAY) -> None:
-        if config.strategy not in STRATEGIES:
-            raise ValueError(f"strategy must be one of {list(STRATEGIES)}, got {config.strategy!r}")
         self.config = config
         self.hallway = hallway
         self.strategy = make_strategy(config.strategy, config.mission.traversals, config.mppi.seed, config.legibility)
@@ -314,6 +313,5 @@ def make_controller(
     ``seed=1``, ``inattention=4.0``, ...) and ``critics={"humans": {"weight": 300}}`` for critic settings.
     Unknown names and out-of-range values raise ``ValueError`` naming the field and the allowed range.
     """
-    if strategy not in STRATEGIES:
-        raise ValueError(f"strategy must be one of {list(STRATEGIES)}, got {strategy!r}")
+    check_choice("strategy", strategy, STRATEGIES)
     return Controller(profile_config(strategy, profile, **overrides), hallway or PAPER_HALLWAY)

@@ -13,6 +13,7 @@ import math
 from typing import Any
 
 from controller.config import PROFILES, ControllerConfig
+from controller.validation import check_choice
 
 # pytorch-mppi's noise_sigma is a covariance: the published diag(2.0, 2.0) is a standard deviation of sqrt(2).
 _PUBLISHED_NOISE_STD = math.sqrt(2.0)
@@ -69,8 +70,7 @@ PAPER_TERMS: dict[str, dict[str, dict[str, float]]] = {
 
 
 def check_profile(profile: Any) -> str:
-    if profile not in PROFILES:
-        raise ValueError(f"profile must be one of {list(PROFILES)}, got {profile!r}")
+    check_choice("profile", profile, PROFILES)
     return profile
 
 

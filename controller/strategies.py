@@ -25,6 +25,7 @@ from controller.config import LegibilityConfig
 from controller.critics import pair_momentum
 from controller.hallway import Hallway
 from controller.types import HumanState, RobotState
+from controller.validation import check_choice
 
 LANES = ("left", "right")
 
@@ -230,8 +231,9 @@ class SocialMomentum(Strategy):
             return IntentChoice(LANES, _NO_POSITIONS, None, np.array((0.5, 0.5)), None, side_arr, weight_arr)
         g_star = 1 if lead_side > 0 else 0
         belief = np.array((0.0, 1.0) if g_star else (1.0, 0.0))
-        return IntentChoice(LANES, _NO_POSITIONS, g_star, belief, lane_of_side(int(lead_side), scene.dest_end),
-                            side_arr, weight_arr)
+        return IntentChoice(
+            LANES, _NO_POSITIONS, g_star, belief, lane_of_side(int(lead_side), scene.dest_end), side_arr, weight_arr
+        )
 
 
 _NO_POSITIONS = np.zeros((0, 2))
@@ -246,6 +248,5 @@ STRATEGIES: tuple[str, ...] = tuple(STRATEGY_CLASSES)
 
 
 def make_strategy(name: str, traversals: int, seed: int, legibility: LegibilityConfig) -> Strategy:
-    if name not in STRATEGY_CLASSES:
-        raise ValueError(f"strategy must be one of {list(STRATEGIES)}, got {name!r}")
+    check_choice("strategy", name, STRATEGIES)
     return STRATEGY_CLASSES[name].from_config(traversals, seed, legibility)

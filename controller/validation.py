@@ -9,6 +9,7 @@ Booleans and NaN are refused (``True`` is an ``int`` to Python, and NaN compares
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import field, fields
 from typing import Any
 
@@ -21,6 +22,13 @@ def check_range(name: str, value: Any, low: float, high: float, *, low_open: boo
     if not ok:
         bracket = "(" if low_open else "["
         raise ValueError(f"{name} must be in {bracket}{low}, {high}], got {value!r}")
+
+
+def check_choice(name: str, value: Any, allowed: Iterable[Any]) -> None:
+    """Raise unless ``value`` is one of ``allowed``."""
+    allowed = list(allowed)
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
 
 
 def check_int(name: str, value: Any, low: int, high: int) -> None:

@@ -18,7 +18,7 @@ from controller.links.ros_wire import (
     dds_topic_name,
     ros_domain_id,
 )
-from controller.validation import check_fields, check_int, ranged
+from controller.validation import check_choice, check_fields, check_int, ranged
 
 SOURCES = ("tf", "topics")
 RELIABILITY = ("reliable", "best_effort")
@@ -80,13 +80,10 @@ class RosLinkConfig:
     shutdown_ack_timeout: float = ranged(0.5, 0.0, 10.0)
 
     def __post_init__(self) -> None:
-        if self.source not in SOURCES:
-            raise ValueError(f"source must be one of {SOURCES}, got {self.source!r}")
-        if self.cmd_type not in CMD_TYPE_CHOICES:
-            raise ValueError(f"cmd_type must be one of {CMD_TYPE_CHOICES}, got {self.cmd_type!r}")
+        check_choice("source", self.source, SOURCES)
+        check_choice("cmd_type", self.cmd_type, CMD_TYPE_CHOICES)
         for name in ("cmd_reliability", "pose_reliability"):
-            if getattr(self, name) not in RELIABILITY:
-                raise ValueError(f"{name} must be one of {RELIABILITY}, got {getattr(self, name)!r}")
+            check_choice(name, getattr(self, name), RELIABILITY)
         for name in ("qos_depth", "pose_qos_depth"):
             check_int(name, getattr(self, name), 1, 1000)
         check_fields(self)

@@ -23,7 +23,7 @@ from controller.links.base import Clock, RobotLink, SimClock, WallClock
 from controller.people import Person, PersonParams, load_population
 from controller.prediction import VelocityEstimator
 from controller.types import Command, Event, HumanState, Observation, PoseSample, RobotState, wrap_angle
-from controller.validation import check_fields, check_int, check_range, ranged
+from controller.validation import check_choice, check_fields, check_int, check_range, ranged
 
 MAX_HUMANS = 3
 FAULT_KINDS = ("freeze", "nan", "jump")
@@ -342,10 +342,8 @@ class SimLink(RobotLink):
     def inject_fault(self, agent: str, kind: str, duration: float, magnitude: float = 1.0) -> None:
         """Corrupt ``agent``'s tracking from now for ``duration`` s: "freeze" (no samples), "nan", "jump"."""
         known = ("robot", *self.human_ids)
-        if agent not in known:
-            raise ValueError(f"agent must be one of {known}, got {agent!r}")
-        if kind not in FAULT_KINDS:
-            raise ValueError(f"kind must be one of {FAULT_KINDS}, got {kind!r}")
+        check_choice("agent", agent, known)
+        check_choice("kind", kind, FAULT_KINDS)
         check_range("duration", duration, 0.0, 3600.0)
         with self._lock:
             self._advance()
