@@ -15,9 +15,9 @@ import pytest
 from server import access
 from server.app import create_app
 from server.routes.deps import CONSOLE_COOKIE
-from server.study import complete_step, participants, record_consent, skip_step
+from server.study import participants, skip_step
 from tests.server.api.conftest import make_settings, wait_for
-from tests.server.factories import consent_for
+from tests.server.factories import through_instructions
 from tests.server.viewer.serving import serving
 
 CHROMIUM = "/usr/bin/chromium"
@@ -126,8 +126,7 @@ def participant_at(app, step: str = "trial:1", study_id: int = 1, enrolment: dic
     with app.state.services.session() as session:
         participant = participants.enrol_participant(session, study_id, enrolment, actor="test")
         study = participants.study_of(session, participant)
-        record_consent(session, participant.id, consent_for(study, publish=False), actor="test")
-        complete_step(session, participant.id, "instructions", actor="test")
+        through_instructions(session, study, participant.id, publish=False, actor="test")
         if step == "trial:1":
             skip_step(session, participant.id, actor="test", reason="practice done earlier")
         return participant.id

@@ -11,14 +11,14 @@ import soundfile
 from sqlmodel import select
 
 from db.models import DistractionEvent, Event
-from server.study import complete_step, prepare_trial, record_consent, skip_step, start_trial
 from server.study import participants as enrolment
+from server.study import prepare_trial, skip_step, start_trial
 from server.study.distraction import PassageIn, assign, record_events, save_passage, save_setup
 from server.study.distraction.events import PhoneEventIn
 from server.study.presets import STUDY_2
 from server.study.studies import create_study
 from tests.server.distraction.materials import passage_body
-from tests.server.factories import consent_for
+from tests.server.factories import through_instructions
 
 ACTOR = "test"
 
@@ -42,8 +42,7 @@ def study(session, tmp_path):
 
 
 def _start_trial_one(session, study, participant):
-    record_consent(session, participant.id, consent_for(study, publish=False), actor=ACTOR)
-    complete_step(session, participant.id, "instructions", actor=ACTOR)
+    through_instructions(session, study, participant.id, publish=False, actor=ACTOR)
     skip_step(session, participant.id, actor=ACTOR, reason="no practice in this test")
     trial = prepare_trial(session, participant.id, actor=ACTOR)
     start_trial(session, trial.id, actor=ACTOR)
