@@ -32,8 +32,8 @@ class MPPIConfig:
     (clamped) noise eps around the mean u, as pytorch-mppi does (Williams et al. 2017, eq. 13).
     """
 
-    samples: int = ranged(250, 2, 100_000, integer=True)
-    horizon: int = ranged(10, 1, 1_000, integer=True)
+    samples: int = ranged(250, 2, 100_000)
+    horizon: int = ranged(10, 1, 1_000)
     dt: float = ranged(0.3, 0.0, 5.0, low_open=True)
     rate_hz: float = ranged(20.0, 0.0, 1_000.0, low_open=True)
     temperature: float = ranged(1.0, 0.0, 1e9, low_open=True)
@@ -49,6 +49,8 @@ class MPPIConfig:
     def __post_init__(self) -> None:
         check_fields(self, "mppi.")
         check_range("mppi.top_n", self.top_n, 0, self.samples)
+        if not isinstance(self.samples, int) or not isinstance(self.horizon, int):
+            raise ValueError("mppi.samples and mppi.horizon must be integers")
         check_choice("mppi.warm_start", self.warm_start, WARM_STARTS)
         check_choice("mppi.initial_mean", self.initial_mean, INITIAL_MEANS)
         for name in ("nominal_sample", "control_cost"):
@@ -124,13 +126,15 @@ class PublishedConfig:
 
     interaction_distance: float = ranged(5.0, 0.0, 100.0, low_open=True)
     interaction_half_angle_deg: float = ranged(120.0, 0.0, 180.0)
-    history_length: int = ranged(5, 1, 1_000, integer=True)
+    history_length: int = ranged(5, 1, 1_000)
     pl_offset: float = ranged(0.15, 0.0, 10.0)
     dpl_offset: float = ranged(0.2, 0.0, 10.0)
     obstacles: tuple[Polygon, ...] = PUBLISHED_OBSTACLES
 
     def __post_init__(self) -> None:
         check_fields(self, "published.")
+        if not isinstance(self.history_length, int):
+            raise ValueError(f"published.history_length must be an integer, got {self.history_length!r}")
         polygons = tuple(tuple(tuple(float(c) for c in vertex) for vertex in poly) for poly in self.obstacles)
         for poly in polygons:
             if len(poly) < 3 or any(len(v) != 2 or not all(math.isfinite(c) for c in v) for v in poly):

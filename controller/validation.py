@@ -37,20 +37,15 @@ def check_int(name: str, value: Any, low: int, high: int) -> None:
         raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
 
 
-def ranged(default: Any, low: float, high: float, *, low_open: bool = False, integer: bool = False) -> Any:
-    """A dataclass field with its allowed range (whole numbers only with ``integer``), which
-    ``check_fields`` holds it to."""
-    return field(default=default, metadata={"range": (low, high, low_open), "integer": integer})
+def ranged(default: Any, low: float, high: float, *, low_open: bool = False) -> Any:
+    """A dataclass field with its allowed range, which ``check_fields`` holds it to."""
+    return field(default=default, metadata={"range": (low, high, low_open)})
 
 
 def check_fields(config: Any, prefix: str = "") -> None:
     """``check_range`` every ``ranged`` field of the dataclass ``config``, in order, named ``prefix + name``."""
     for f in fields(config):
         bounds = f.metadata.get("range")
-        if bounds is None:
-            continue
-        low, high, low_open = bounds
-        if f.metadata["integer"]:
-            check_int(prefix + f.name, getattr(config, f.name), low, high)
-        else:
+        if bounds is not None:
+            low, high, low_open = bounds
             check_range(prefix + f.name, getattr(config, f.name), low, high, low_open=low_open)

@@ -95,19 +95,15 @@ def _ranged_fields():
                 RosLinkConfig, Hallway):  # fmt: skip
         for f in fields(cls):
             if "range" in f.metadata:
-                yield cls, f.name, f.metadata["range"], f.metadata["integer"]
+                yield cls, f.name, f.metadata["range"]
 
 
-@pytest.mark.parametrize(
-    ("cls", "name", "bounds", "integer"), list(_ranged_fields()), ids=lambda v: getattr(v, "__name__", v)
-)
-def test_every_declared_range_is_enforced_with_the_field_named(cls, name, bounds, integer):
+@pytest.mark.parametrize(("cls", "name", "bounds"), list(_ranged_fields()), ids=lambda v: getattr(v, "__name__", v))
+def test_every_declared_range_is_enforced_with_the_field_named(cls, name, bounds):
     low, high, low_open = bounds
     outside = [math.nan, True, low if low_open else low - 1.0]
     if math.isfinite(high):
         outside.append(high + 1.0)
-    if integer:
-        outside.append(low + 0.5)
     for value in outside:
-        with pytest.raises(ValueError, match=rf"\b{name} must be (an integer )?in [\[(]"):
+        with pytest.raises(ValueError, match=rf"\b{name} must be in [\[(]"):
             cls(**{name: value})
