@@ -62,6 +62,12 @@ class Settings(BaseSettings):
         default_factory=dict,
         description="controller settings applied to every trial on top of its stored configuration",
     )
+    virtual_workers: int = Field(
+        default=2,
+        ge=0,
+        le=64,
+        description="local Ray CPUs of a virtual study started from the console; 0 turns them off on this server",
+    )
     heartbeat_s: float = Field(default=0.1, gt=0.0, le=1.0)
     server_lost_s: float = Field(
         default=2.0,

@@ -101,7 +101,9 @@ class Person:
         self.station_x = station_x
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.end = end
-        self.x, self.y = station_x, end * hallway.human_station_y
+        self.line_x, self.y = station_x, end * hallway.human_station_y
+        self.x = self.line_x  # tracked trunk: the walking line plus gait sway
+        self._sway_phase = 0.0
         self.vx = self.vy = 0.0
         self.yaw = wrap_angle(-end * math.pi / 2.0)
         self.mode = "waiting"
@@ -109,6 +111,7 @@ class Person:
         self.commits: list[Commit] = []
         self.first_lateral_move: list[float | None] = []  # per encounter, s after setting off
         self._go_time: float | None = None
+        self._watching = False
         self._ready_time = 0.0
         self._depart_time = 0.0
         self._dwell_until = 0.0
@@ -159,6 +162,9 @@ class Person:
         """The gong: latched until the person is back at a station and has placed its sticker."""
         if self._go_time is None:
             self._go_time = t
+            if self.mode != "walking":  # the next encounter begins: watch the robot while getting going
+                self._reset_encounter()
+                self._watching = True
 
     def _reset_encounter(self) -> None:
         self._lane: str | None = None
@@ -185,6 +191,9 @@ class Person:
             self._depart(t)
             events.append(Event(t, "pedestrian_depart", {"human": self.id, "encounter": self.encounter}))
         if self.mode != "walking":
+            if self.mode == "waiting" and self._watching and t >= self._next_perception:
+                self._next_perception = t + PERCEPTION_PERIOD
+                self._observe(t)  # sizing the robot up before setting off; the decision waits for the first step
             self._brake(dt)
             return events
         if t >= self._next_perception:
@@ -211,7 +220,9 @@ class Person:
         self._go_time = None
         self._depart_time = t
         self.encounter += 1
-        self._reset_encounter()
+        if not self._watching:
+            self._reset_encounter()
+        self._watching = False
         self.first_lateral_move.append(None)
         self._next_perception = t
         self._glance_start, self._glance_end = t, t + self.params.glance_duration  # a glance when setting off
@@ -259,7 +270,7 @@ class Person:
         if est is None:
             return None
         rx, ry, rvx, rvy = est
-        dpx, dpy = rx - self.x, ry - self.y
+        dpx, dpy = rx - self.line_x, ry - self.y
         dvx, dvy = rvx - self.vx, rvy - self.vy
         if self.speed < 0.2:  # still setting off: the person expects to walk at its own pace
             dvy = rvy - self.direction * self.params.speed
@@ -271,27 +282,10 @@ class Person:
 
     def _perceive(self, t: float) -> Commit | None:
         p = self.params
-        ahead = (self._robot_now_y() - self.y) * self.direction
-        if self._passed or ahead < -self.hallway.combined_radius:
-            self._passed = True
-            return None
-        now = self._history[-1]
-        near = math.hypot(now.x - self.x, now.y - self.y) < PERIPHERAL_RANGE
-        attending = self._attending(t) or near
-        if attending:
-            self._look(t)
-            self._looked += PERCEPTION_PERIOD
-        meeting = self._meeting(t)
+        meeting = self._observe(t)
         if meeting is None:
             return None
-        tau, mpd, lateral = meeting
-        # Forgetting: the robot may change sides at rate side_hazard.
-        h = min(0.5, p.side_hazard * PERCEPTION_PERIOD)
-        self._p_right = self._p_right * (1.0 - h) + (1.0 - self._p_right) * h
-        if attending:
-            evidence = 2.0 * (lateral / p.evidence_scale) * PERCEPTION_PERIOD / p.attention
-            logit = math.log(self._p_right / (1.0 - self._p_right)) + evidence
-            self._p_right = 1.0 / (1.0 + math.exp(-max(-30.0, min(30.0, logit))))
+        tau, mpd, _ = meeting
         pr = self._p_right
         if self._lane is None:
             if self._looked >= _MIN_LOOK and max(pr, 1.0 - pr) >= p.commit_confidence:
@@ -304,6 +298,32 @@ class Person:
         if p_other >= 0.5 + 0.5 * p.commit_confidence:
             return self._commit(t, robot_on_my_right=not robot_on_my_right, forced=False, switched=True)
         return None
+
+    def _observe(self, t: float) -> tuple[float, float, float] | None:
+        """Look (when attending) and update the side belief; the predicted meeting, or None once passed."""
+        p = self.params
+        ahead = (self._robot_now_y() - self.y) * self.direction
+        if self._passed or ahead < -self.hallway.combined_radius:
+            self._passed = True
+            return None
+        now = self._history[-1]
+        near = math.hypot(now.x - self.line_x, now.y - self.y) < PERIPHERAL_RANGE
+        attending = self._attending(t) or near
+        if attending:
+            self._look(t)
+            self._looked += PERCEPTION_PERIOD
+        meeting = self._meeting(t)
+        if meeting is None:
+            return None
+        _, _, lateral = meeting
+        # Forgetting: the robot may change sides at rate side_hazard.
+        h = min(0.5, p.side_hazard * PERCEPTION_PERIOD)
+        self._p_right = self._p_right * (1.0 - h) + (1.0 - self._p_right) * h
+        if attending:
+            evidence = 2.0 * (lateral / p.evidence_scale) * PERCEPTION_PERIOD / p.attention
+            logit = math.log(self._p_right / (1.0 - self._p_right)) + evidence
+            self._p_right = 1.0 / (1.0 + math.exp(-max(-30.0, min(30.0, logit))))
+        return meeting
 
     def _robot_now_y(self) -> float:
         return self._history[-1].y
@@ -334,10 +354,10 @@ class Person:
         p = self.params
         line = self.station_x + self._wander
         if self._passed:
-            return max(-0.3, min(0.3, 0.8 * (line - self.x)))
+            return max(-0.3, min(0.3, 0.8 * (line - self.line_x)))
         meeting = self._meeting(t)
         if self._lane is None or meeting is None:
-            return max(-0.3, min(0.3, 0.8 * (line - self.x))) if self._lane is None else 0.0
+            return max(-0.3, min(0.3, 0.8 * (line - self.line_x))) if self._lane is None else 0.0
         tau, mpd, _ = meeting
         if tau > p.horizon:
             return 0.0
@@ -346,7 +366,7 @@ class Person:
         rx, _, rvx, _ = est
         away = -1.0 if (self._robot_on_my_right == (self.direction > 0)) else 1.0  # world sign to move toward
         wanted_gap = p.comfort_mpd
-        predicted_gap = away * ((self.x + self.vx * tau) - (rx + rvx * tau))
+        predicted_gap = away * ((self.line_x + self.vx * tau) - (rx + rvx * tau))
         if predicted_gap >= wanted_gap and mpd >= p.comfort_mpd:
             return self.vx * 0.5  # clearance is fine: let the sidestep die out
         needed = wanted_gap - predicted_gap
@@ -374,12 +394,12 @@ class Person:
             )
         vx_des = self._lateral_velocity_wanted(t)
         for ox, oy in others:
-            d = math.hypot(self.x - ox, self.y - oy)
+            d = math.hypot(self.line_x - ox, self.y - oy)
             if 1e-9 < d < _PERSON_RANGE:
-                vx_des += 0.6 * (self.x - ox) / d * (_PERSON_RANGE - d) / _PERSON_RANGE
+                vx_des += 0.6 * (self.line_x - ox) / d * (_PERSON_RANGE - d) / _PERSON_RANGE
         vx_des = max(-p.max_lateral_speed, min(p.max_lateral_speed, vx_des))
         limit = hw.half_width - hw.human_radius - 0.02
-        if (self.x >= limit and vx_des > 0.0) or (self.x <= -limit and vx_des < 0.0):
+        if (self.line_x >= limit and vx_des > 0.0) or (self.line_x <= -limit and vx_des < 0.0):
             vx_des = 0.0
         ax = max(-p.max_lateral_accel, min(p.max_lateral_accel, (vx_des - self.vx) / _LATERAL_TAU))
         # Longitudinal: the preferred speed, given up in part while undecided in conflict, stopping at the station.
@@ -393,10 +413,10 @@ class Person:
         self.vy += ay * dt
         if self.vy * self.direction < 0.0:
             self.vy = 0.0
-        self.x += self.vx * dt
+        self.line_x += self.vx * dt
         self.y += self.vy * dt
-        if abs(self.x) > limit + 0.02:
-            self.x = math.copysign(limit + 0.02, self.x)
+        if abs(self.line_x) > limit + 0.02:
+            self.line_x = math.copysign(limit + 0.02, self.line_x)
             self.vx = 0.0
         end = hw.half_length - hw.human_radius
         if abs(self.y) > end:
@@ -407,6 +427,17 @@ class Person:
             self.first_lateral_move[-1] = t - self._depart_time
         if self.speed > 0.1:
             self.yaw = math.atan2(self.vy, self.vx)
+        self._sway(dt)
+
+    def _sway(self, dt: float) -> None:
+        """The tracked trunk swings side to side once per stride about the walking line, in proportion to
+        the walking speed up to the preferred one (none while standing)."""
+        p = self.params
+        if p.sway <= 0.0:
+            self.x = self.line_x
+            return
+        self._sway_phase = (self._sway_phase + 2.0 * math.pi * abs(self.vy) * dt / p.stride_length) % (2.0 * math.pi)
+        self.x = self.line_x + p.sway * min(1.0, abs(self.vy) / p.speed) * math.sin(self._sway_phase)
 
     def _arrived(self) -> bool:
         remaining = self.direction * (self.direction * self.hallway.human_station_y - self.y)
@@ -418,5 +449,6 @@ class Person:
             return
         scale = max(0.0, speed - self.params.max_accel * dt) / speed
         self.vx, self.vy = self.vx * scale, self.vy * scale
-        self.x += self.vx * dt
+        self.line_x += self.vx * dt
         self.y += self.vy * dt
+        self._sway(dt)
