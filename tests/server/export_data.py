@@ -21,7 +21,7 @@ from sqlmodel import Session
 from controller import Event as FrameEvent
 from controller import Frame
 from db import make_session_factory
-from db.models import Event, FrameChunk, Study
+from db.models import Event, FrameChunk
 from server.robot.frame_store import encode_chunk, record_event, split_by_second
 from server.robot.recorder import Recorder, TrialFrame
 from server.robot.telemetry import TelemetryBus
@@ -31,7 +31,6 @@ from server.study import (
     interrupt_trial,
     prepare_trial,
     present_questionnaire,
-    record_consent,
     repeat_trial,
     start_trial,
     submit_questionnaire,
@@ -39,6 +38,7 @@ from server.study import (
 from server.study import participants as enrolment
 from server.study.presets import STUDY_1
 from server.study.studies import create_study
+from tests.server.factories import run_trial, through_instructions
 
 ACTOR = "experimenter"
 NOTE_TEXT = "NOTE-SECRET-the participant mentioned their knee"
@@ -83,16 +83,6 @@ def store_frames(session: Session, trial_id: int, frames: list[Frame], rows: lis
     session.commit()
 
 
-def _consent(study: Study, publish: bool) -> dict:
-    return {
-        "form_version": study.consent_form_version,
-        "form_sha256": study.consent_form_sha256,
-        "agreed": True,
-        "video_opt_in": False,
-        "publish_opt_in": publish,
-    }
-
-
 def build_study(engine, session: Session, frames: list[Frame], *, name: str | None = None) -> StudyData:
     definition = STUDY_1 if name is None else STUDY_1.model_copy(update={"name": name})
     study = create_study(session, definition, actor=ACTOR)
@@ -104,12 +94,10 @@ def build_study(engine, session: Session, frames: list[Frame], *, name: str | No
         participant = enrolment.enrol_participant(session, study.id, {"code": code}, actor=ACTOR)
         data.codes[code] = participant.id
         data.trials[code] = []
-        record_consent(session, participant.id, _consent(study, publish), actor="tablet")
-        complete_step(session, participant.id, "instructions", actor=ACTOR)
-        practice = prepare_trial(session, participant.id, actor=ACTOR)
-        start_trial(session, practice.id, actor=ACTOR)
-        store_frames(session, practice.id, practice_frames, practice_rows)
-        finish_trial(session, practice.id, actor=ACTOR)
+        through_instructions(session, study, participant.id, publish=publish)
+        practice = run_trial(
+            session, participant.id, during=lambda t: store_frames(session, t.id, practice_frames, practice_rows)
+        )
         data.trials[code].append(practice.id)
         data.recorded[practice.id] = len(practice_frames)
         n_trials = 1 if code == "P003" else len(participant.condition_order)
