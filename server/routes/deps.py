@@ -8,9 +8,11 @@ never reach an experimenter route and the console never answers as a participant
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import asynccontextmanager
 from datetime import timedelta
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, status
 from fastapi.responses import RedirectResponse
@@ -85,9 +87,7 @@ def current_tablet(connection: HTTPConnection, session: SessionDep) -> Principal
     if tablet is not None:
         return tablet
     if console is not None:
-        raise HTTPException(
-            status.HTTP_403_FORBIDDEN, {"message": "only a paired participant tablet can do this"}
-        )
+        raise HTTPException(status.HTTP_403_FORBIDDEN, {"message": "only a paired participant tablet can do this"})
     raise HTTPException(
         status.HTTP_401_UNAUTHORIZED,
         {"message": "this tablet is not paired; enter the code the experimenter shows"},
@@ -145,3 +145,25 @@ def login_redirect(connection: HTTPConnection) -> RedirectResponse:
     """Where a console page sends a browser that is not logged in: the login page, then back here."""
     return RedirectResponse(f"/login?next={connection.url.path}", status_code=303)
 
+
+class ServiceSlot:
+    """One service an app makes on first use and keeps in ``services.extras[key]`` (e.g. the viewer hub),
+    stopped when the app shuts down: pass :meth:`lifespan` to the router that owns it."""
+
+    def __init__(self, key: str) -> None:
+        self.key = key
+        self._lock = threading.Lock()
+
+    def get(self, services: Services, make: Callable[[], Any]) -> Any:
+        with self._lock:
+            service = services.extras.get(self.key)
+            if service is None:
+                service = services.extras[self.key] = make()
+            return service
+
+    @asynccontextmanager
+    async def lifespan(self, app):
+        yield
+        service = app.state.services.extras.pop(self.key, None)
+        if service is not None:
+            service.stop()

@@ -11,22 +11,20 @@ the app; it lives in ``services.extras["viewer"]``.
 
 from __future__ import annotations
 
-import threading
-from contextlib import asynccontextmanager
 from typing import Any
 
-from fastapi import APIRouter, FastAPI, Request, WebSocket
+from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 from starlette.requests import HTTPConnection
 
 from db.models import Trial
-from server.routes.deps import CurrentExperimenter, ServicesDep, identify
+from server.routes.deps import CurrentExperimenter, ServicesDep, ServiceSlot, identify
 from server.schemas import DbId
 from server.viewer import RecordedTrial, TrialInfo, ViewerHub, ViewerProxy, load_trial
 
-_LOCK = threading.Lock()
 KEY = "viewer"
+_HUB = ServiceSlot(KEY)
 
 
 def _same_origin(connection: HTTPConnection) -> bool:
@@ -44,34 +42,24 @@ def _live_info(services, trial_id: Any) -> TrialInfo:
 
 def viewer_hub(services) -> ViewerHub:
     """The server's viewer hub, started on first use."""
-    with _LOCK:
-        hub = services.extras.get(KEY)
-        if hub is None:
 
-            def loader(trial_id: DbId) -> RecordedTrial:
-                with services.session() as session:
-                    return load_trial(session, trial_id)
+    def make() -> ViewerHub:
+        def loader(trial_id: DbId) -> RecordedTrial:
+            with services.session() as session:
+                return load_trial(session, trial_id)
 
-            supervisor = services.supervisor
-            hub = ViewerHub(
-                loader,
-                bus=services.bus,
-                live_info=lambda trial_id: _live_info(services, trial_id),
-                link_status=(lambda: supervisor.status()) if supervisor is not None else None,
-            ).start()
-            services.extras[KEY] = hub
-        return hub
+        supervisor = services.supervisor
+        return ViewerHub(
+            loader,
+            bus=services.bus,
+            live_info=lambda trial_id: _live_info(services, trial_id),
+            link_status=(lambda: supervisor.status()) if supervisor is not None else None,
+        ).start()
+
+    return _HUB.get(services, make)
 
 
-@asynccontextmanager
-async def lifespan(app: FastAPI):
-    yield
-    hub = app.state.services.extras.pop(KEY, None)
-    if hub is not None:
-        hub.stop()
-
-
-router = APIRouter(tags=["viewer"], lifespan=lifespan)
+router = APIRouter(tags=["viewer"], lifespan=_HUB.lifespan)
 
 
 def _proxy(services) -> ViewerProxy:

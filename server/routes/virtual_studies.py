@@ -13,22 +13,20 @@ virtual database (``server.virtual.store``), which no real-data export reads.
 
 from __future__ import annotations
 
-import threading
-from contextlib import asynccontextmanager
 from typing import Any
 
-from fastapi import APIRouter, FastAPI, HTTPException, Request, status
+from fastapi import APIRouter, HTTPException, Request, status
 from fastapi.responses import FileResponse, Response
 
 from server.errors import ConflictError
-from server.routes.deps import CurrentExperimenter, ServicesDep, SessionDep, identify, login_redirect
+from server.routes.deps import CurrentExperimenter, ServicesDep, ServiceSlot, SessionDep, identify, login_redirect
 from server.schemas import DbId
 from server.virtual import jobs, store
 from server.virtual.definition import virtual_source
 from server.virtual.response_models import DESCRIPTIONS
 
 KEY = "virtual_jobs"
-_LOCK = threading.Lock()
+_JOBS = ServiceSlot(KEY)
 RUN_FIELDS = (
     "run",
     "study",
@@ -45,23 +43,11 @@ RUN_FIELDS = (
 
 def virtual_jobs(services) -> jobs.VirtualJobs:
     """The server's virtual-study runner, made on first use."""
-    with _LOCK:
-        runner = services.extras.get(KEY)
-        if runner is None:
-            workers = services.settings.virtual_workers or jobs.WORKERS
-            runner = services.extras[KEY] = jobs.VirtualJobs(services.settings.data_dir, workers=workers)
-        return runner
+    workers = services.settings.virtual_workers or jobs.WORKERS
+    return _JOBS.get(services, lambda: jobs.VirtualJobs(services.settings.data_dir, workers=workers))
 
 
-@asynccontextmanager
-async def lifespan(app: FastAPI):
-    yield
-    runner = app.state.services.extras.pop(KEY, None)
-    if runner is not None:
-        runner.stop()
-
-
-router = APIRouter(tags=["virtual studies"], lifespan=lifespan)
+router = APIRouter(tags=["virtual studies"], lifespan=_JOBS.lifespan)
 
 
 def _off(services) -> str | None:
