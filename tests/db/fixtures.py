@@ -58,6 +58,19 @@ def sqlite_template(tmp_path_factory):
     return path
 
 
+def module_database(request, folder):
+    """An engine on a freshly migrated database for a module-scoped fixture parametrised by ``BACKENDS``
+    (SQLite: a copy of the template in ``folder``; PostgreSQL: the session's database, emptied first)."""
+    if request.param == "sqlite":
+        path = folder / "hallway.sqlite3"
+        shutil.copyfile(request.getfixturevalue("sqlite_template"), path)
+        return db.make_engine(f"sqlite:///{path}")
+    engine = db.make_engine(request.getfixturevalue("postgres_url"))
+    _reset_postgres(engine)
+    db.upgrade(engine)
+    return engine
+
+
 @pytest.fixture(params=BACKENDS)
 def backend(request) -> str:
     return request.param

@@ -7,7 +7,6 @@ import hashlib
 import io
 import json
 import math
-import shutil
 import zipfile
 from datetime import timezone
 
@@ -17,10 +16,8 @@ import pyarrow.parquet as pq
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from sqlalchemy import text
 from sqlmodel import Session, select
 
-import db
 from analysis import ENCOUNTER_COLUMNS, TRIAL_COLUMNS, measure_definitions
 from controller.simulate import simulate
 from db.models import AuditLog, Event, Participant, Trial
@@ -37,7 +34,7 @@ from server.exports import (
     export_trials_csv,
 )
 from server.robot.frame_store import read_frames, read_poses
-from tests.db.fixtures import BACKENDS
+from tests.db.fixtures import BACKENDS, module_database
 from tests.server.export_data import FREE_TEXT, NOTE_TEXT, REASON_TEXT, build_study
 
 ACTOR = "experimenter"
@@ -54,16 +51,7 @@ def sim_frames():
 @pytest.fixture(scope="module", params=BACKENDS)
 def populated(request, tmp_path_factory, sim_frames):
     """One migrated database per backend holding the Study 1 run of ``export_data`` (tests only add audit rows)."""
-    if request.param == "sqlite":
-        path = tmp_path_factory.mktemp("exports") / "hallway.sqlite3"
-        shutil.copyfile(request.getfixturevalue("sqlite_template"), path)
-        engine = db.make_engine(f"sqlite:///{path}")
-    else:
-        engine = db.make_engine(request.getfixturevalue("postgres_url"))
-        with engine.begin() as connection:
-            connection.execute(text("DROP SCHEMA public CASCADE"))
-            connection.execute(text("CREATE SCHEMA public"))
-        db.upgrade(engine)
+    engine = module_database(request, tmp_path_factory.mktemp("exports"))
     with Session(engine, expire_on_commit=False) as session:
         data = build_study(engine, session, sim_frames)
     yield engine, data

@@ -6,17 +6,35 @@ import json
 
 import numpy as np
 import pytest
+from sqlmodel import Session
 
 import db
 from analysis.report import OUTCOMES, render_html
 from server.cli import COMMAND_MODULES, main
 from server.study.report_data import report_tables, study_fingerprint, study_report
+from tests.db.fixtures import BACKENDS, module_database
 from tests.server.report_study import build_report_study
 
 
+@pytest.fixture(scope="module", params=BACKENDS)
+def report_db(request, tmp_path_factory):
+    """One database per backend for the module: the tests build their studies side by side in it."""
+    engine = module_database(request, tmp_path_factory.mktemp("report"))
+    yield engine
+    engine.dispose()
+
+
 @pytest.fixture
-def built(session):
-    return build_report_study(session, n_completed=4, seed=1)
+def session(report_db):
+    with Session(report_db, expire_on_commit=False) as session:
+        yield session
+
+
+@pytest.fixture(scope="module")
+def built(report_db):
+    """The Study 1 run the read-only tests share (a test that changes a study builds its own)."""
+    with Session(report_db, expire_on_commit=False) as session:
+        return build_report_study(session, n_completed=4, seed=1)
 
 
 def test_tables_hold_included_participants_with_scores_and_measures(session, built):
@@ -80,10 +98,11 @@ def test_study_2_report_from_the_database(session):
     assert {r["by"] for r in data["conventions"]} == {"distraction=none", "distraction=distraction"}
 
 
-def test_fingerprint_changes_when_a_participant_is_withdrawn(session, built):
+def test_fingerprint_changes_when_a_participant_is_withdrawn(session):
     from server.study import participants as enrolment
     from server.study.participants import get_participant_by_code
 
+    built = build_report_study(session, n_completed=2, seed=1, name="Fingerprint test study")
     before = study_fingerprint(session, built.study_id)
     assert study_fingerprint(session, built.study_id) == before
     pid = get_participant_by_code(session, built.study_id, "P002").id
