@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from controller import PRESET_DIR, save_population
+from server.virtual.pool import add_ray_arguments
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -21,8 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--participants", type=int, default=6, help="simulated participants per proposal (default 6)")
     p.add_argument("--traversals", type=int, default=4, help="traversals per simulated trial (default 4)")
     p.add_argument("--strategies", default="SM,DPL,PL,NL,GL", help="comma-separated (default all five)")
-    p.add_argument("--workers", type=int, default=2, help="local Ray CPUs (default 2)")
-    p.add_argument("--ray-address", default=None, help="join an existing Ray cluster instead of a local Ray")
+    add_ray_arguments(p)
     p.add_argument("--seed", type=int, default=0, help="seeds the participant panel and the sampler")
     p.add_argument("--preset-dir", type=Path, default=PRESET_DIR, help="where population presets live")
     p.add_argument(

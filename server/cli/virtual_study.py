@@ -12,6 +12,7 @@ import os
 import sys
 from pathlib import Path
 
+from server.virtual.pool import add_ray_arguments
 from server.virtual.response_models import DESCRIPTIONS, RESPONSE_MODELS
 
 STUDIES = {"study1": "STUDY_1", "study2": "STUDY_2"}
@@ -28,8 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--participants", type=int, required=True, help="simulated participants")
     p.add_argument("--replicates", type=int, default=1, help="replicate panels for simulation-based power (default 1)")
     p.add_argument("--power-sweep", default="6,12,24,45,90", help="sample sizes of the power sweep")
-    p.add_argument("--ray-address", default=None, help="join an existing Ray cluster instead of a local Ray")
-    p.add_argument("--workers", type=int, default=2, help="local Ray CPUs (default 2)")
+    add_ray_arguments(p)
     p.add_argument("--traversals", type=int, default=None, help="override the study's traversals per trial")
     p.add_argument("--population", default=None, help="population preset (default: the newest)")
     p.add_argument(

@@ -69,29 +69,27 @@ def identify(session: Session, connection: HTTPConnection) -> tuple[Principal | 
     return console, tablet
 
 
+def _one_of(principals: tuple[Principal | None, Principal | None], want: int, wrong: str, missing: str) -> Principal:
+    """The principal of the role asked for (0 = console, 1 = tablet): 403 naming the other role, else 401."""
+    if principals[want] is not None:
+        return principals[want]
+    if principals[1 - want] is not None:
+        raise HTTPException(status.HTTP_403_FORBIDDEN, {"message": wrong})
+    raise HTTPException(status.HTTP_401_UNAUTHORIZED, {"message": missing}, headers={"WWW-Authenticate": "Bearer"})
+
+
 def current_experimenter(connection: HTTPConnection, session: SessionDep) -> Principal:
-    console, tablet = identify(session, connection)
-    if console is not None:
-        return console
-    if tablet is not None:
-        raise HTTPException(status.HTTP_403_FORBIDDEN, {"message": "a participant tablet cannot do this"})
-    raise HTTPException(
-        status.HTTP_401_UNAUTHORIZED,
-        {"message": "log in to the console first"},
-        headers={"WWW-Authenticate": "Bearer"},
+    return _one_of(
+        identify(session, connection), 0, "a participant tablet cannot do this", "log in to the console first"
     )
 
 
 def current_tablet(connection: HTTPConnection, session: SessionDep) -> Principal:
-    console, tablet = identify(session, connection)
-    if tablet is not None:
-        return tablet
-    if console is not None:
-        raise HTTPException(status.HTTP_403_FORBIDDEN, {"message": "only a paired participant tablet can do this"})
-    raise HTTPException(
-        status.HTTP_401_UNAUTHORIZED,
-        {"message": "this tablet is not paired; enter the code the experimenter shows"},
-        headers={"WWW-Authenticate": "Bearer"},
+    return _one_of(
+        identify(session, connection),
+        1,
+        "only a paired participant tablet can do this",
+        "this tablet is not paired; enter the code the experimenter shows",
     )
 
 

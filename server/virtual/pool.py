@@ -65,6 +65,12 @@ class TrialPool:
         self.close()
 
 
+def add_ray_arguments(parser) -> None:
+    """The Ray options every command that runs simulated trials takes."""
+    parser.add_argument("--workers", type=int, default=2, help="local Ray CPUs (default 2)")
+    parser.add_argument("--ray-address", default=None, help="join an existing Ray cluster instead of a local Ray")
+
+
 def progress_bar(label: str, out=sys.stderr) -> Callable[[int, int], None]:
     """A one-line terminal progress bar for :meth:`TrialPool.map`."""
 
