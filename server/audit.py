@@ -97,6 +97,14 @@ class AuditFilter:
 EVERY_ENTRY = AuditFilter()
 
 
+def add_audited(session: Session, new: Any, /, *, actor: str, action: str, entity: str, **detail: Any) -> Any:
+    """Add the ``new`` row and audit its creation under the id it gets (the flush gives it one)."""
+    session.add(new)
+    session.flush()
+    audit(session, actor=actor, action=action, entity=entity, entity_id=new.id, **detail)
+    return new
+
+
 def audit_trail(session: Session, *, offset: int = 0, limit: int | None = None, **filters: Any) -> list[AuditLog]:
     """Entries in the order they were written, filtered by the ``AuditFilter`` fields given."""
     return audit_page(session, AuditFilter(**filters), offset=offset, limit=limit)[0]

@@ -12,7 +12,7 @@ from db.models import (
     ParticipantStatus,
     Study,
 )
-from server.audit import audit
+from server.audit import add_audited
 from server.errors import (
     InvalidInputError,
     StepConflictError,
@@ -97,14 +97,12 @@ def record_consent(session: Session, participant_id: int, data: ConsentCreate | 
     if "consent" in state.done:
         raise StepConflictError(state.step, "change consent", "consent was already given; withdraw instead")
     consent = Consent(participant_id=participant_id, **data.model_dump())
-    session.add(consent)
-    session.flush()
-    audit(
+    add_audited(
         session,
+        consent,
         actor=actor,
         action="consent",
         entity="consent",
-        entity_id=consent.id,
         participant=state.participant.code,
         agreed=data.agreed,
         video=data.video_opt_in,

@@ -36,7 +36,7 @@ from db.models import (
     utcnow,
 )
 from server.access import revoke_participant_tablets
-from server.audit import audit
+from server.audit import add_audited, audit
 from server.errors import AlreadyExistsError, ConflictError, InvalidInputError, found
 from server.study.counterbalance import balanced_latin_square, choose_level, choose_row
 from server.study.studies import get_study, validation_to_input_error
@@ -137,14 +137,12 @@ def enrol_participant(
         counterbalance_row=row,
         condition_order=list(square[row]),
     )
-    session.add(participant)
-    session.flush()
-    audit(
+    add_audited(
         session,
+        participant,
         actor=actor,
         action="enrol",
         entity="participant",
-        entity_id=participant.id,
         code=participant.code,
         row=row,
         level=level,

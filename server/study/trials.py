@@ -13,7 +13,7 @@ from db.models import (
     TrialStatus,
     utcnow,
 )
-from server.audit import audit
+from server.audit import add_audited, audit
 from server.errors import (
     InvalidInputError,
     StepConflictError,
@@ -188,14 +188,12 @@ def repeat_trial(session: Session, participant_id: int, *, actor: str, reason: s
         controller_config=dict(old.controller_config),
         seed=secrets.randbelow(2**31) if seed is None else seed,
     )
-    session.add(trial)
-    session.flush()
-    audit(
+    add_audited(
         session,
+        trial,
         actor=actor,
         action="trial_repeat",
         entity="trial",
-        entity_id=trial.id,
         replaces=old.id,
         attempt=trial.attempt,
         reason=reason,

@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from sqlmodel import Session, func, select
 
 from db.models import DEFAULT_WPM, DistractionPassage, DistractionSetup, utcnow
-from server.audit import audit
+from server.audit import add_audited, audit
 from server.errors import InvalidInputError, found
 from server.study.distraction.audio import MEDIA_TYPES, inspect_audio
 from server.study.distraction.synth import check_wpm, count_words, synthesize
@@ -232,14 +232,12 @@ def add_passage(
         created_by=actor[:64],
     )
     _write_once(audio_path(data_dir, passage), audio.data)
-    session.add(passage)
-    session.flush()
-    audit(
+    add_audited(
         session,
+        passage,
         actor=actor,
         action="edit",
         entity="distraction_passage",
-        entity_id=passage.id,
         key=passage.key,
         version=passage.version,
         source=audio.source,
