@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 
+from playwright.sync_api import expect
 from sqlmodel import select
 
 from db.models import Event, Participant
@@ -92,8 +93,8 @@ def test_estop_mid_trial_is_an_incident_resumed_then_ended_as_interrupted(chromi
     page.locator("#trial-line").filter(has_text="interrupted (e-stop at t = ").wait_for()
     assert page.locator("#repeat-trial").is_visible()
     assert not page.locator("#estop-incident").is_visible()
-    row = page.locator("#trials tbody tr").last
-    assert re.search(r"interrupted\s+e-stop at t = \d+\.\d s", row.inner_text())
+    row = page.locator("#trials tbody tr").last  # the table follows the trial line on its own refresh
+    expect(row).to_have_text(re.compile(r"interrupted\s+e-stop at t = \d+\.\d s"), use_inner_text=True, timeout=20_000)
     assert errors == []
 
 
@@ -319,5 +320,6 @@ def test_the_trial_page_follows_the_running_trial_and_shows_its_results_when_it_
     view.locator("#t-status").filter(has_text="completed").wait_for(timeout=60_000)  # the end is recorded first
     assert view.locator("#downloads a").count() == 9  # poses, ticks, internals (CSV, Parquet), MCAP, 2 replays
     assert "trial.mcap" in view.locator("#downloads a").nth(6).get_attribute("href")
-    view.locator("#m-note, #m-trial tbody tr").first.wait_for()
+    # the measures table, or a note saying why there is none: whichever is shown (the other stays hidden)
+    view.locator("#m-note:visible, #m-trial tbody tr:visible").first.wait_for(timeout=60_000)
     assert errors == []
