@@ -6,8 +6,10 @@ types it does not name go to the wrapped app untouched.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 
-class ScopedMiddleware:
+
+class ScopedMiddleware(ABC):
     handles: tuple[str, ...] = ("http",)
 
     def __init__(self, app) -> None:
@@ -19,5 +21,6 @@ class ScopedMiddleware:
             return
         await self.handle(scope, receive, send)
 
+    @abstractmethod
     async def handle(self, scope, receive, send) -> None:
-        raise NotImplementedError
+        """Serve one connection of a type named in ``handles``."""
