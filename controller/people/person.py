@@ -408,7 +408,7 @@ class Person:
         remaining = max(0.0, self.direction * (self.direction * hw.human_station_y - self.y))
         tau_y = 0.25 if remaining < 1.5 else _LONG_TAU
         lead = max(0.0, remaining - abs(self.vy) * tau_y)
-        v_des = min(speed, math.sqrt(2.0 * 0.6 * lead))
+        v_des = min(speed, math.sqrt(2.0 * p.max_accel * lead))
         ay = max(-p.max_accel, min(p.max_accel, (self.direction * v_des - self.vy) / tau_y))
         self.vx += ax * dt
         self.vy += ay * dt

@@ -24,6 +24,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--strategies", default="SM,DPL,PL,NL,GL", help="comma-separated (default all five)")
     add_ray_arguments(p)
     p.add_argument("--seed", type=int, default=0, help="seeds the participant panel and the sampler")
+    p.add_argument(
+        "--confirm",
+        type=int,
+        default=0,
+        help="re-run the K best proposals on a held-out panel and store the best there (default 0: off)",
+    )
+    p.add_argument(
+        "--confirm-participants", type=int, default=None, help="held-out panel size (default twice --participants)"
+    )
+    p.add_argument("--confirm-seed", type=int, default=None, help="held-out panel seed (default --seed + 1)")
     p.add_argument("--preset-dir", type=Path, default=PRESET_DIR, help="where population presets live")
     p.add_argument(
         "--base",
@@ -50,7 +60,7 @@ def base_population(base: str | None, preset_dir: Path):
 
 def run(args: argparse.Namespace) -> int:
     from controller import STRATEGIES
-    from server.virtual.calibration import calibrate, check_settings, history_plot
+    from server.virtual.calibration import calibrate, check_settings, confirm, history_plot
     from server.virtual.pool import TrialPool
 
     strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
@@ -69,8 +79,16 @@ def run(args: argparse.Namespace) -> int:
             flush=True,
         )
 
+    confirm_participants = args.confirm_participants or 2 * args.participants
+    confirm_seed = args.seed + 1 if args.confirm_seed is None else args.confirm_seed
     try:
         check_settings(budget=args.budget, participants=args.participants, traversals=args.traversals)
+        if args.confirm < 0 or args.confirm > args.budget:
+            raise ValueError(f"confirm must be an integer in [0, budget={args.budget}], got {args.confirm}")
+        if args.confirm:
+            check_settings(budget=args.confirm, participants=confirm_participants, traversals=args.traversals)
+            if confirm_seed == args.seed:
+                raise ValueError(f"confirm-seed must differ from seed ({args.seed}): the held-out panel is another one")
         base = base_population(args.base, args.preset_dir)
         with TrialPool(workers=args.workers, address=args.ray_address) as pool:
             result = calibrate(
@@ -83,10 +101,21 @@ def run(args: argparse.Namespace) -> int:
                 base=base,
                 on_batch=show,
             )
+            if args.confirm:
+                result = confirm(
+                    pool,
+                    result,
+                    base=base,
+                    keep=args.confirm,
+                    participants=confirm_participants,
+                    traversals=args.traversals,
+                    seed=confirm_seed,
+                    strategies=strategies,
+                )
     except ValueError as exc:
         print(f"hallway calibrate: error: {exc}", file=sys.stderr)
         return 2
-    settings = {k: getattr(args, k) for k in ("budget", "participants", "traversals", "seed", "workers")}
+    settings = {k: getattr(args, k) for k in ("budget", "participants", "traversals", "seed", "workers", "confirm")}
     settings["strategies"] = strategies
     settings["base"] = args.base or base.version
     report = result.report(settings)

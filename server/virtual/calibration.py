@@ -33,7 +33,8 @@ SPACE: dict[str, tuple[float, float, bool]] = {
     "adapt_time": (0.3, 1.5, False),
     "slow_down": (0.0, 0.4, False),
     "keep_right": (0.55, 0.9, False),
-    "speed": (0.9, 1.4, False),
+    "speed": (0.9, 1.5, False),
+    "max_accel": (0.6, 2.5, False),
     "reaction_delay": (0.1, 1.2, False),
     "max_lateral_speed": (0.2, 1.0, False),
     "max_lateral_accel": (0.5, 3.0, False),
@@ -145,6 +146,8 @@ class Calibration:
     best_loss: float
     best_means: dict[str, dict[str, float]]
     history: list[dict[str, Any]]
+    confirmation: dict[str, Any] | None = None
+    """Set by :func:`confirm`: the held-out panel, each re-run proposal's losses, the one kept."""
 
     def report(self, settings: Mapping[str, Any]) -> dict[str, Any]:
         return {
@@ -164,6 +167,7 @@ class Calibration:
             "history": [
                 {"trial": h["trial"], "loss": round(h["loss"], 4), "params": h["params"]} for h in self.history
             ],
+            **({"confirmation": self.confirmation} if self.confirmation is not None else {}),
         }
 
 
@@ -218,6 +222,59 @@ def calibrate(
             on_batch(done, budget, best[0])
     assert best is not None
     return Calibration(best[1], best[0], best[2], history)
+
+
+def confirm(
+    pool: TrialPool,
+    search: Calibration,
+    *,
+    base: Population,
+    keep: int,
+    participants: int,
+    traversals: int,
+    seed: int,
+    strategies: Sequence[str] = ("SM", "DPL", "PL", "NL", "GL"),
+) -> Calibration:
+    """Re-run the ``keep`` best proposals of ``search`` on a held-out panel and keep the best there.
+
+    A search's best loss is partly its panel's luck: R_robot rests on the few encounters in conflict, so
+    one seeded panel of a dozen participants can put a proposal inside CIs that a larger panel does not.
+    The held-out panel (its own ``seed``, typically more participants) decides; the result's loss, means
+    and cells are that panel's, and ``confirmation`` records every re-run proposal's two losses.
+    """
+    check_settings(budget=keep, participants=participants, traversals=traversals)
+    ranked = sorted(search.history, key=lambda h: h["loss"])[:keep]
+    pops = [candidate(base, h["params"]) for h in ranked]
+    specs_per = [
+        panel_specs(pop, participants=participants, strategies=strategies, traversals=traversals, seed=seed)
+        for pop in pops
+    ]
+    results = pool.map([spec for specs in specs_per for spec in specs])
+    rows, best = [], None
+    offset = 0
+    for h, pop, specs in zip(ranked, pops, specs_per, strict=True):
+        means = cell_means(results[offset : offset + len(specs)])
+        offset += len(specs)
+        value = loss(means)
+        rows.append(
+            {
+                "trial": h["trial"],
+                "search_loss": round(h["loss"], 4),
+                "held_out_loss": round(value, 4),
+                "held_out_cells_in_ci": sum(row["inside_ci"] for row in fit_table(means)),
+            }
+        )
+        if best is None or value < best[0]:
+            best = (value, pop, means, h["trial"])
+    assert best is not None
+    record = {
+        "participants": participants,
+        "traversals": traversals,
+        "seed": seed,
+        "kept_trial": best[3],
+        "proposals": rows,
+    }
+    return Calibration(best[1], best[0], best[2], search.history, record)
 
 
 def history_plot(history: Sequence[Mapping[str, Any]], path: Path) -> Path:

@@ -78,6 +78,23 @@ def test_the_clearance_is_raised_early_and_then_held():
     assert np.ptp(x[held]) < 0.12, "and walked straight along it (the trunk's sway aside)"
 
 
+def test_the_person_brakes_for_the_station_within_its_own_deceleration_bound():
+    def standing_far_off(t: float) -> RobotState:  # a robot never met
+        return RobotState(0.5, -60.0, math.pi / 2.0, 0.0, 0.0)
+
+    onsets = {}
+    for accel in (1.0, 2.0):
+        person, trace = encounter(PersonParams(**QUIET, max_accel=accel), standing_far_off)
+        t = np.array([row[0] for row in trace])
+        y = np.array([row[2] for row in trace])
+        v = np.abs(np.gradient(y, t))
+        braking = len(v) - 1 - np.argmax(v[::-1] >= 0.95 * v.max())  # last sample near the top speed
+        onsets[accel] = abs(y[braking] - person.direction * person.hallway.human_station_y)
+        bound = v.max() ** 2 / (2.0 * accel) + 0.3 * v.max() + 0.1
+        assert onsets[accel] < bound, f"braking began {onsets[accel]:.2f} m out at {accel} m/s² (bound {bound:.2f})"
+    assert onsets[2.0] < onsets[1.0] - 0.15, onsets
+
+
 def test_distraction_delays_the_first_lateral_move():
     robot = scripted(0.5)
     attentive = [encounter(PersonParams(**QUIET), robot, seed=s)[0].first_lateral_move[0] for s in range(4)]

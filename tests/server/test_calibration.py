@@ -46,6 +46,31 @@ def test_a_tiny_calibration_stores_a_versioned_preset_with_its_fit_report_and_pl
     )
 
 
+def test_a_confirmed_calibration_keeps_the_proposal_best_on_the_held_out_panel(tmp_path, capsys):
+    args = ["calibrate", "--budget", "3", "--participants", "1", "--traversals", "1", "--strategies", "SM,NL"]
+    code = main([*args, "--workers", "2", "--confirm", "2", "--preset-dir", str(tmp_path)])
+    assert code == 0
+    fit = json.loads((tmp_path / "population-v1.json").read_text())["fit"]
+    record = fit["confirmation"]
+    assert record["participants"] == 2 and record["seed"] == 1, "defaults: twice the panel, the next seed"
+    ranked = sorted(fit["history"], key=lambda h: h["loss"])[:2]
+    assert [row["trial"] for row in record["proposals"]] == [h["trial"] for h in ranked]
+    kept = min(record["proposals"], key=lambda row: row["held_out_loss"])
+    assert record["kept_trial"] == kept["trial"] and fit["best_loss"] == pytest.approx(kept["held_out_loss"])
+    assert fit["cells_in_ci"] == kept["held_out_cells_in_ci"], "the stored cells are the held-out panel's"
+    params = next(h for h in fit["history"] if h["trial"] == kept["trial"])["params"]
+    assert load_population(directory=tmp_path).median["attention"] == pytest.approx(params["attention"])
+
+
+def test_a_confirmation_on_the_search_panel_or_beyond_the_budget_is_refused_by_name(tmp_path, capsys):
+    base = ["calibrate", "--budget", "2", "--workers", "1", "--preset-dir", str(tmp_path)]
+    assert main([*base, "--confirm", "1", "--confirm-seed", "0"]) == 2
+    assert "confirm-seed must differ from seed" in capsys.readouterr().err
+    assert main([*base, "--confirm", "3"]) == 2
+    assert "confirm must be an integer in [0, budget=2]" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir()), "nothing stored"
+
+
 def test_the_loss_is_zero_on_the_paper_means_and_grows_off_them():
     from server.virtual.targets import STUDY1
 
