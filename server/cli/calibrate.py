@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     settings["base"] = args.base or base.version
     report = result.report(settings)
     path = save_population(result.population, report, args.preset_dir)
-    plot = history_plot(result.history, path.with_suffix(".history.png"))
+    plot = history_plot(result.history, path.with_suffix(".history.png"), result.confirmation)
     print(
         json.dumps(
             {

@@ -277,8 +277,11 @@ def confirm(
     return Calibration(best[1], best[0], best[2], search.history, record)
 
 
-def history_plot(history: Sequence[Mapping[str, Any]], path: Path) -> Path:
-    """The search history: each trial's loss and the best so far."""
+def history_plot(
+    history: Sequence[Mapping[str, Any]], path: Path, confirmation: Mapping[str, Any] | None = None
+) -> Path:
+    """The search history: each trial's loss and the best so far; with a confirmation, the re-run proposals'
+    held-out losses and the one kept."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -288,6 +291,11 @@ def history_plot(history: Sequence[Mapping[str, Any]], path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot(range(len(losses)), losses, "o", ms=3, label="trial")
     ax.plot(range(len(losses)), np.minimum.accumulate(losses), "-", label="best so far")
+    if confirmation is not None:
+        rows = confirmation["proposals"]
+        ax.plot([r["trial"] for r in rows], [r["held_out_loss"] for r in rows], "s", mfc="none", label="held out")
+        kept = next(r for r in rows if r["trial"] == confirmation["kept_trial"])
+        ax.plot([kept["trial"]], [kept["held_out_loss"]], "*", ms=12, label="kept")
     ax.set_yscale("log")
     ax.set_xlabel("Optuna trial")
     ax.set_ylabel("loss (CI-scaled squared error)")
