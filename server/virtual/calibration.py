@@ -49,7 +49,8 @@ CELL_CAP = 16.0
 SPEED_SD = 0.02
 CONTACT_PENALTY = 400.0
 """Loss per unit share of simulated trials in which the person touched the robot (separation at or under the
-combined radius): people who walk into the robot are not the paper's people, however well the means fit."""
+combined radius), in the strategy where that share is largest: people who walk into the robot are not the
+paper's people, however well the means fit, and a failure under one strategy is not diluted by the others."""
 
 
 def candidate(base: Population, values: Mapping[str, float]) -> Population:
@@ -88,8 +89,17 @@ def cell_means(results: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, floa
             out[measure][s] = float(np.mean(values)) if values else math.nan
     speeds = [r["walking_speed"] for r in results if math.isfinite(r["walking_speed"])]
     out["walking_speed"] = {"all": float(np.mean(speeds)) if speeds else math.nan}
-    touched = [r["min_separation"] <= PAPER_HALLWAY.combined_radius for r in results if "min_separation" in r]
-    out["contact"] = {"share": float(np.mean(touched)) if touched else 0.0}
+    touched = {
+        s: [
+            r["min_separation"] <= PAPER_HALLWAY.combined_radius
+            for r in results
+            if r["strategy"] == s and "min_separation" in r
+        ]
+        for s in strategies
+    }
+    every = [t for shares in touched.values() for t in shares]
+    worst = max((float(np.mean(v)) for v in touched.values() if v), default=0.0)
+    out["contact"] = {"share": float(np.mean(every)) if every else 0.0, "worst_strategy": worst}
     return out
 
 
@@ -104,7 +114,7 @@ def loss(means: Mapping[str, Mapping[str, float]]) -> float:
             total += CELL_CAP if not math.isfinite(sim) else min(CELL_CAP, ((sim - mean) / half) ** 2)
     speed = means["walking_speed"]["all"]
     total += CELL_CAP if not math.isfinite(speed) else ((speed - WALKING_SPEED["attentive"]) / SPEED_SD) ** 2
-    total += CONTACT_PENALTY * means.get("contact", {}).get("share", 0.0)
+    total += CONTACT_PENALTY * means.get("contact", {}).get("worst_strategy", 0.0)
     return float(total)
 
 

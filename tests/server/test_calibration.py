@@ -100,6 +100,19 @@ def test_cell_means_leave_out_trials_without_a_measure():
     assert sm["encounters_in_conflict"] == 0.25
 
 
+def test_contacts_count_in_the_strategy_where_people_touch_the_robot_most():
+    from server.virtual.targets import STUDY1
+
+    def trial(strategy: str, separation: float) -> dict:
+        return {"strategy": strategy, "walking_speed": 1.11, "min_separation": separation}
+
+    rows = [trial("PL", 0.12), trial("PL", 0.9), *(trial(s, 0.9) for s in ("SM", "SM", "NL", "NL"))]
+    contact = cell_means(rows)["contact"]
+    assert contact["share"] == pytest.approx(1 / 6) and contact["worst_strategy"] == pytest.approx(0.5)
+    exact = {m: {s: v[0] for s, v in cells.items()} for m, cells in STUDY1.items()} | {"walking_speed": {"all": 1.11}}
+    assert loss({**exact, "contact": contact}) == pytest.approx(400.0 * 0.5), "PL's half, not a sixth overall"
+
+
 def test_bad_budget_is_refused_by_name(tmp_path, capsys):
     assert main(["calibrate", "--budget", "0", "--preset-dir", str(tmp_path), "--workers", "1"]) == 2
     assert "budget must be" in capsys.readouterr().err
