@@ -79,14 +79,15 @@ def run(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    confirm_participants = args.confirm_participants or 2 * args.participants
+    confirm_participants = 2 * args.participants if args.confirm_participants is None else args.confirm_participants
     confirm_seed = args.seed + 1 if args.confirm_seed is None else args.confirm_seed
     try:
         check_settings(budget=args.budget, participants=args.participants, traversals=args.traversals)
         if args.confirm < 0 or args.confirm > args.budget:
             raise ValueError(f"confirm must be an integer in [0, budget={args.budget}], got {args.confirm}")
         if args.confirm:
-            check_settings(budget=args.confirm, participants=confirm_participants, traversals=args.traversals)
+            if not 1 <= confirm_participants <= 1000:
+                raise ValueError(f"confirm-participants must be an integer in [1, 1000], got {confirm_participants}")
             if confirm_seed == args.seed:
                 raise ValueError(f"confirm-seed must differ from seed ({args.seed}): the held-out panel is another one")
         base = base_population(args.base, args.preset_dir)

@@ -252,7 +252,9 @@ def confirm(
     The held-out panel (its own ``seed``, typically more participants) decides; the result's loss, means
     and cells are that panel's, and ``confirmation`` records every re-run proposal's two losses.
     """
-    check_settings(budget=keep, participants=participants, traversals=traversals)
+    if not isinstance(keep, int) or not 1 <= keep <= len(search.history):
+        raise ValueError(f"keep must be an integer in [1, {len(search.history)}] (the proposals), got {keep!r}")
+    check_settings(budget=1, participants=participants, traversals=traversals)
     ranked = sorted(search.history, key=lambda h: h["loss"])[:keep]
     pops = [candidate(base, h["params"]) for h in ranked]
     specs_per = [

@@ -68,6 +68,8 @@ def test_a_confirmation_on_the_search_panel_or_beyond_the_budget_is_refused_by_n
     assert "confirm-seed must differ from seed" in capsys.readouterr().err
     assert main([*base, "--confirm", "3"]) == 2
     assert "confirm must be an integer in [0, budget=2]" in capsys.readouterr().err
+    assert main([*base, "--confirm", "1", "--confirm-participants", "0"]) == 2
+    assert "confirm-participants must be an integer in [1, 1000], got 0" in capsys.readouterr().err
     assert not list(tmp_path.iterdir()), "nothing stored"
 
 
@@ -98,6 +100,16 @@ def test_cell_means_leave_out_trials_without_a_measure():
     assert means["conflict_share"]["SM"] == pytest.approx(0.25)
     sm = next(r for r in fit_table(means) if r["measure"] == "robot_responsibility" and r["strategy"] == "SM")
     assert sm["encounters_in_conflict"] == 0.25
+
+
+def test_confirm_refuses_to_keep_more_proposals_than_the_search_made():
+    from server.virtual.calibration import Calibration, confirm
+
+    base = load_population()
+    search = Calibration(base, 1.0, {}, [{"trial": 0, "loss": 1.0, "params": {}}])
+    for keep in (0, 2):
+        with pytest.raises(ValueError, match=r"keep must be an integer in \[1, 1\]"):
+            confirm(None, search, base=base, keep=keep, participants=2, traversals=1, seed=1)
 
 
 def test_contacts_count_in_the_strategy_where_people_touch_the_robot_most():
