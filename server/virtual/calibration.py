@@ -78,6 +78,28 @@ def panel_specs(
     ]
 
 
+def panel_means(
+    pool: TrialPool,
+    populations: Sequence[Population],
+    *,
+    participants: int,
+    strategies: Sequence[str],
+    traversals: int,
+    seed: int,
+) -> list[dict[str, dict[str, float]]]:
+    """The cell means of each population on the same seeded panel, all their trials run in parallel at once."""
+    specs_per = [
+        panel_specs(pop, participants=participants, strategies=strategies, traversals=traversals, seed=seed)
+        for pop in populations
+    ]
+    results = pool.map([spec for specs in specs_per for spec in specs])
+    out, offset = [], 0
+    for specs in specs_per:
+        out.append(cell_means(results[offset : offset + len(specs)]))
+        offset += len(specs)
+    return out
+
+
 def cell_means(results: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, float]]:
     """measure -> strategy -> mean over participants (NaN trials left out), plus the walking speed and, per
     strategy, the share of encounters in conflict."""
@@ -213,15 +235,15 @@ def calibrate(
         for trial in trials:
             values = {name: trial.suggest_float(name, lo, hi, log=log) for name, (lo, hi, log) in SPACE.items()}
             candidates.append((trial, values, candidate(base, values)))
-        specs_per = [
-            panel_specs(pop, participants=participants, strategies=strategies, traversals=traversals, seed=seed)
-            for _, _, pop in candidates
-        ]
-        results = pool.map([spec for specs in specs_per for spec in specs])
-        offset = 0
-        for (trial, values, pop), specs in zip(candidates, specs_per, strict=True):
-            means = cell_means(results[offset : offset + len(specs)])
-            offset += len(specs)
+        panel = panel_means(
+            pool,
+            [pop for _, _, pop in candidates],
+            participants=participants,
+            strategies=strategies,
+            traversals=traversals,
+            seed=seed,
+        )
+        for (trial, values, pop), means in zip(candidates, panel, strict=True):
             value = loss(means)
             study.tell(trial, value)
             history.append({"trial": trial.number, "loss": value, "params": values, "means": means})
@@ -257,16 +279,9 @@ def confirm(
     check_settings(budget=1, participants=participants, traversals=traversals)
     ranked = sorted(search.history, key=lambda h: h["loss"])[:keep]
     pops = [candidate(base, h["params"]) for h in ranked]
-    specs_per = [
-        panel_specs(pop, participants=participants, strategies=strategies, traversals=traversals, seed=seed)
-        for pop in pops
-    ]
-    results = pool.map([spec for specs in specs_per for spec in specs])
+    panel = panel_means(pool, pops, participants=participants, strategies=strategies, traversals=traversals, seed=seed)
     rows, best = [], None
-    offset = 0
-    for h, pop, specs in zip(ranked, pops, specs_per, strict=True):
-        means = cell_means(results[offset : offset + len(specs)])
-        offset += len(specs)
+    for h, pop, means in zip(ranked, pops, panel, strict=True):
         value = loss(means)
         rows.append(
             {
