@@ -315,7 +315,7 @@ def test_the_trial_page_follows_the_running_trial_and_shows_its_results_when_it_
     first = view.locator("#t-line").inner_text()
     view.wait_for_function(f"() => document.querySelector('#t-line').textContent !== {first!r}")  # it moves
     # the summary loads after the record, so the note may arrive after the first frames have
-    view.locator("#m-note").filter(has_text="measured once the trial has ended").wait_for()
+    view.locator("#m-note").filter(has_text="measured once the trial has ended").wait_for(timeout=60_000)
     page.get_by_role("button", name="End trial: completed").click()
     view.locator("#t-status").filter(has_text="completed").wait_for(timeout=60_000)  # the end is recorded first
     assert view.locator("#downloads a").count() == 9  # poses, ticks, internals (CSV, Parquet), MCAP, 2 replays

@@ -136,8 +136,13 @@ def test_silenced_poses_stop_the_robot_at_the_runners_next_tick(domain, fake):
     stale = [f for f in frames if f.observation.robot_age > config.staleness]
     assert stale, "the pose stream never went stale"
     assert all(f.command.v == 0.0 and f.command.omega == 0.0 for f in stale)
-    first = stale[0]
-    prior = frames[frames.index(first) - 1]
+    # The silence lasts to the end of the trial, so its stale poses are the trailing run of stale frames (a
+    # loaded machine can also make the very first tick's pose stale, before the robot ever drove).
+    first = len(frames)
+    while first > 0 and frames[first - 1].observation.robot_age > config.staleness:
+        first -= 1
+    assert 0 < first < len(frames), "the silence left no stale frames at the end of the trial"
+    prior = frames[first - 1]
     assert prior.command.v == pytest.approx(0.2)  # driving up to the tick that saw the stale pose, stopped at it
     # The base stopped because zero twists arrived, not because they stopped arriving.
     after = [s for s in fake.since(silenced_at[0] + config.staleness + 2 / config.rate_hz) if s["silenced"]]

@@ -72,9 +72,10 @@ async function loadSummary() {
   return summary;
 }
 
+// The record and the summary load side by side: one failing (a busy server mid-trial) must not blank the other.
 async function loadAll() {
-  await load();
-  await loadSummary();
+  const failed = (await Promise.allSettled([load(), loadSummary()])).find((result) => result.status === "rejected");
+  if (failed) throw failed.reason;
 }
 
 // Live: the status line follows the running trial; its end (and its answers arriving) reload the page's data.
