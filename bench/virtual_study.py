@@ -3,14 +3,17 @@ Study 2 under distraction (orderings), wall time, and trials per second at 1 and
 
 Prints one JSON object as the last line:
 {"study1": {"crt": {...}, "r_robot": {...}, "letters_crt": {...}, "letters_r_robot": {...}, "cells_in_paper_ci": k,
-            "encounters_in_conflict": {...}},
+            "encounters_in_conflict": {...},
+            "ci_half_width": {"crt": {"sim": {...}, "paper": {...}}, "r_robot": {...}}},
  "study2": {"crt": {...}, "r_robot": {...}}, "study1_wall_s": x, "trials_per_s": {"1": x, "2": x}}
 
 Both studies run through ``server.virtual.study.run_virtual_study`` (the real protocol, the recorder, the
 report's mixed models, EMMs and BH letters) with the newest population preset and the paper profile, in a
 throw-away SQLite database. ``encounters_in_conflict`` is, per strategy, the share of encounters with any
-conflict (MPD under d0): R_robot is computed on those alone. The full run uses 45 participants per study
-(Study 2: all 45 at the "distraction" level, as the paper's new cohort); ``--quick`` uses 6 and 3 traversals per trial.
+conflict (MPD under d0): R_robot is computed on those alone. ``ci_half_width`` sets the half-widths of the
+simulated EMMs' 95 % CIs beside the paper's: the letters and any power estimate rest on that spread. The
+full run uses 45 participants per study (Study 2: all 45 at the "distraction" level, as the paper's new
+cohort); ``--quick`` uses 6 and 3 traversals per trial.
 Targets (issue): the paper's letter groups, >= 8 of 10 Study 1 cells inside the paper's CIs, Study 2's
 orderings, Study 1 within 5 minutes, near-linear trials/s. They are reported, never failed.
 """
@@ -42,14 +45,20 @@ from server.virtual.targets import STUDY1, STUDY1_LETTERS, STUDY2, STUDY2_ORDER 
 CRT, RR = "conflict_resolution_time_s", "robot_responsibility"
 
 
-def _emms(report, measure: str) -> tuple[dict[str, float], dict[str, str]]:
+def _emms(report, measure: str) -> tuple[dict[str, float], dict[str, str], dict[str, float]]:
+    """EMMs, BH letters and the half-widths of the EMMs' 95 % CIs of one measure."""
     within = max(report.data["within"], key=lambda b: b["n_participants"])  # Study 2: the distraction cohort
     block = within["outcomes"].get(measure, {})
     if "error" in block or not block:
         print(f"{measure}: no model ({block.get('error', 'no data')})", file=sys.stderr)
-        return {}, {}
+        return {}, {}, {}
     means = {row["level"]: round(float(row["emmean"]), 3) for row in block["emmeans"]}
-    return means, dict(block.get("letters", {}))
+    halves = {row["level"]: round((float(row["ci_high"]) - float(row["ci_low"])) / 2.0, 3) for row in block["emmeans"]}
+    return means, dict(block.get("letters", {})), halves
+
+
+def paper_half_widths(measure: str) -> dict[str, float]:
+    return {s: round((high - low) / 2.0, 3) for s, (_, low, high) in STUDY1[measure].items()}
 
 
 def run_study(definition, *, participants: int, traversals: int | None, level: str | None, seed: int, workers: int):
@@ -124,8 +133,8 @@ def main(argv: list[str] | None = None) -> None:
     report1, wall1, results1 = run_study(
         STUDY_1, participants=n, traversals=traversals, level=None, seed=args.seed, workers=args.workers
     )
-    crt, letters_crt = _emms(report1, CRT)
-    rr, letters_rr = _emms(report1, RR)
+    crt, letters_crt, halves_crt = _emms(report1, CRT)
+    rr, letters_rr, halves_rr = _emms(report1, RR)
     inside = 0
     for measure, sim in ((CRT, crt), (RR, rr)):
         for s, (mean, low, high) in STUDY1[measure].items():
@@ -148,8 +157,8 @@ def main(argv: list[str] | None = None) -> None:
     report2, wall2, results2 = run_study(
         STUDY_2, participants=n, traversals=traversals, level="distraction", seed=args.seed + 1, workers=args.workers
     )
-    crt2, _ = _emms(report2, CRT)
-    rr2, _ = _emms(report2, RR)
+    crt2, _, _ = _emms(report2, CRT)
+    rr2, _, _ = _emms(report2, RR)
     for measure, sim in ((CRT, crt2), (RR, rr2)):
         for s, mean in STUDY2[measure].items():
             print(f"study2 {measure} {s}: sim {sim.get(s)} paper {mean}", file=sys.stderr)
@@ -176,6 +185,10 @@ def main(argv: list[str] | None = None) -> None:
                     "letters_r_robot": letters_rr,
                     "cells_in_paper_ci": inside,
                     "encounters_in_conflict": conflict1,
+                    "ci_half_width": {
+                        "crt": {"sim": halves_crt, "paper": paper_half_widths(CRT)},
+                        "r_robot": {"sim": halves_rr, "paper": paper_half_widths(RR)},
+                    },
                 },
                 "study2": {"crt": crt2, "r_robot": rr2},
                 "study1_wall_s": round(wall1, 1),
