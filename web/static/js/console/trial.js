@@ -12,6 +12,21 @@ function svg(tag, attrs) {
   return node;
 }
 
+// Consecutive events of one kind (a command clamped at every tick) read as one line with their count.
+function eventRuns(events) {
+  const runs = [];
+  for (const event of events) {
+    const last = runs[runs.length - 1];
+    if (last && last.kind === event.kind) {
+      last.to = event.t;
+      last.count += 1;
+    } else {
+      runs.push({ kind: event.kind, from: event.t, to: event.t, count: 1 });
+    }
+  }
+  return runs;
+}
+
 async function load() {
   const trial = await api("GET", `/api/trials/${trialId}`);
   document.getElementById("back").href = `/console/participants/${trial.participant_id}`;
@@ -28,9 +43,10 @@ async function load() {
   document.getElementById("config").textContent = JSON.stringify(trial.controller_config, null, 2);
 
   const events = await api("GET", `/api/trials/${trialId}/events`);
-  document.getElementById("events").replaceChildren(...events.data
-    .filter((event) => event.kind !== "trial_config")
-    .map((event) => el("li", {}, `${event.t.toFixed(2)} s  ${event.kind}`)));
+  document.getElementById("events").replaceChildren(...eventRuns(events.data
+    .filter((event) => event.kind !== "trial_config"))
+    .map((run) => el("li", { "data-count": run.count }, run.count === 1 ? `${run.from.toFixed(2)} s  ${run.kind}`
+      : `${run.from.toFixed(2)}–${run.to.toFixed(2)} s  ${run.kind} ×${run.count}`)));
   const config = events.data.find((event) => event.kind === "trial_config");
   if (config) document.getElementById("config").textContent = JSON.stringify(config.payload, null, 2);
 
