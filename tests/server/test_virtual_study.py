@@ -13,7 +13,7 @@ from sqlmodel import Session, select
 
 import db
 from controller import load_population
-from db.models import FrameChunk, Participant, SessionStep, Study, Trial
+from db.models import Event, FrameChunk, Participant, SessionStep, Study, Trial
 from server.cli import main
 from server.errors import ConflictError
 from server.exports import (
@@ -25,6 +25,7 @@ from server.exports import (
     export_trial_replay,
     export_trials_csv,
 )
+from server.robot.recorder import BEHIND_EVENT, CAUGHT_UP_EVENT
 from server.study.virtual import is_virtual
 from server.virtual.evaluate import TrialSpec, run_trial
 from server.virtual.pool import TrialPool
@@ -203,7 +204,10 @@ def test_a_virtual_study_stores_each_participant_before_it_takes_the_next_ones_t
     with Session(engine) as session:
         orders = {p.code: p.condition_order for p in session.exec(select(Participant)).all()}
         stored = sum(chunk.n_frames for chunk in session.exec(select(FrameChunk)).all())
+        kinds = {event.kind for event in session.exec(select(Event)).all()}
     engine.dispose()
+    # each trial arrives whole: the recorder holds it by design and writes no "behind" notes into the record
+    assert "traversal_start" in kinds and not kinds & {BEHIND_EVENT, CAUGHT_UP_EVENT}
     assert [(r["participant"], r["condition"]) for r in study.results] == [
         (code, condition) for code in study.participants for condition in orders[code]
     ]
