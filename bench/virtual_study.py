@@ -3,15 +3,17 @@ Study 2 under distraction (orderings), wall time, and trials per second at 1 and
 
 Prints one JSON object as the last line:
 {"study1": {"crt": {...}, "r_robot": {...}, "letters_crt": {...}, "letters_r_robot": {...}, "cells_in_paper_ci": k,
-            "encounters_in_conflict": {...},
+            "encounters_in_conflict": {...}, "trials_with_contact": {...},
             "ci_half_width": {"crt": {"sim": {...}, "paper": {...}}, "r_robot": {...}}},
- "study2": {"crt": {...}, "r_robot": {...}}, "study1_wall_s": x, "trials_per_s": {"1": x, "2": x}}
+ "study2": {"crt": {...}, "r_robot": {...}, "trials_with_contact": {...}},
+ "study1_wall_s": x, "trials_per_s": {"1": x, "2": x}}
 
 Both studies run through ``server.virtual.study.run_virtual_study`` (the real protocol, the recorder, the
 report's mixed models, EMMs and BH letters) with the newest population preset and the paper profile, in a
 throw-away SQLite database. ``encounters_in_conflict`` is, per strategy, the share of encounters with any
 conflict (MPD under d0): R_robot is computed on those alone. ``ci_half_width`` sets the half-widths of the
-simulated EMMs' 95 % CIs beside the paper's: the letters and any power estimate rest on that spread. The
+simulated EMMs' 95 % CIs beside the paper's: the letters and any power estimate rest on that spread.
+``trials_with_contact`` is, per strategy, the share of trials in which the person touched the robot. The
 full run uses 45 participants per study (Study 2: all 45 at the "distraction" level, as the paper's new
 cohort); ``--quick`` uses 6 and 3 traversals per trial.
 Targets (issue): the paper's letter groups, >= 8 of 10 Study 1 cells inside the paper's CIs, Study 2's
@@ -33,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import db  # noqa: E402
-from controller import load_population  # noqa: E402
+from controller import PAPER_HALLWAY, load_population  # noqa: E402
 from server.study.presets import STUDY_1, STUDY_2  # noqa: E402
 from server.study.report_data import study_report  # noqa: E402
 from server.virtual.calibration import cell_means, panel_specs  # noqa: E402
@@ -87,6 +89,16 @@ def conflict_shares(results) -> dict[str, float | None]:
     """Per strategy, the mean share of a trial's encounters in conflict (what R_robot is computed on)."""
     shares = cell_means(results)[CONFLICT_SHARE]
     return {s: (round(v, 3) if math.isfinite(v) else None) for s, v in shares.items()}
+
+
+def contact_shares(results) -> dict[str, float]:
+    """Per strategy, the share of trials in which the person touched the robot (separation at or under the
+    combined radius): the paper's people did not walk into the robot."""
+    out = {}
+    for s in sorted({r["strategy"] for r in results}):
+        seps = [r["min_separation"] for r in results if r["strategy"] == s and "min_separation" in r]
+        out[s] = round(sum(sep <= PAPER_HALLWAY.combined_radius for sep in seps) / len(seps), 3) if seps else None
+    return out
 
 
 def same_order(means: dict[str, float], groups: list[list[str]]) -> bool:
@@ -152,6 +164,8 @@ def main(argv: list[str] | None = None) -> None:
     )
     conflict1 = conflict_shares(results1)
     print(f"study1 encounters in conflict (R_robot's base) {conflict1}", file=sys.stderr)
+    contact1 = contact_shares(results1)
+    print(f"study1 trials with a contact {contact1}", file=sys.stderr)
     print(f"study1: {len(results1)} trials in {wall1:.1f} s", file=sys.stderr)
 
     report2, wall2, results2 = run_study(
@@ -168,6 +182,8 @@ def main(argv: list[str] | None = None) -> None:
             file=sys.stderr,
         )
     print(f"study2 encounters in conflict {conflict_shares(results2)}", file=sys.stderr)
+    contact2 = contact_shares(results2)
+    print(f"study2 trials with a contact {contact2}", file=sys.stderr)
     print(f"study2: {len(results2)} trials in {wall2:.1f} s", file=sys.stderr)
 
     specs = panel_specs(
@@ -185,12 +201,13 @@ def main(argv: list[str] | None = None) -> None:
                     "letters_r_robot": letters_rr,
                     "cells_in_paper_ci": inside,
                     "encounters_in_conflict": conflict1,
+                    "trials_with_contact": contact1,
                     "ci_half_width": {
                         "crt": {"sim": halves_crt, "paper": paper_half_widths(CRT)},
                         "r_robot": {"sim": halves_rr, "paper": paper_half_widths(RR)},
                     },
                 },
-                "study2": {"crt": crt2, "r_robot": rr2},
+                "study2": {"crt": crt2, "r_robot": rr2, "trials_with_contact": contact2},
                 "study1_wall_s": round(wall1, 1),
                 "trials_per_s": rates,
             }
