@@ -20,7 +20,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--budget", type=int, default=40, help="Optuna trials (default 40)")
     p.add_argument("--participants", type=int, default=6, help="simulated participants per proposal (default 6)")
-    p.add_argument("--traversals", type=int, default=4, help="traversals per simulated trial (default 4)")
+    p.add_argument(
+        "--traversals",
+        type=int,
+        default=6,
+        help="traversals per simulated trial (default 6, the paper's)",
+    )
     p.add_argument("--strategies", default="SM,DPL,PL,NL,GL", help="comma-separated (default all five)")
     add_ray_arguments(p)
     p.add_argument("--seed", type=int, default=0, help="seeds the participant panel and the sampler")
