@@ -35,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import db  # noqa: E402
-from controller import PAPER_HALLWAY, load_population  # noqa: E402
+from controller import load_population  # noqa: E402
 from server.study.presets import STUDY_1, STUDY_2  # noqa: E402
 from server.study.report_data import study_report  # noqa: E402
 from server.virtual.calibration import cell_means, panel_specs  # noqa: E402
@@ -94,11 +94,7 @@ def conflict_shares(results) -> dict[str, float | None]:
 def contact_shares(results) -> dict[str, float]:
     """Per strategy, the share of trials in which the person touched the robot (separation at or under the
     combined radius): the paper's people did not walk into the robot."""
-    out = {}
-    for s in sorted({r["strategy"] for r in results}):
-        seps = [r["min_separation"] for r in results if r["strategy"] == s and "min_separation" in r]
-        out[s] = round(sum(sep <= PAPER_HALLWAY.combined_radius for sep in seps) / len(seps), 3) if seps else None
-    return out
+    return {s: round(v, 3) for s, v in cell_means(results)["contact"]["by_strategy"].items()}
 
 
 def same_order(means: dict[str, float], groups: list[list[str]]) -> bool:

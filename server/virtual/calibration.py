@@ -120,8 +120,10 @@ def cell_means(results: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, floa
         for s in strategies
     }
     every = [t for shares in touched.values() for t in shares]
-    worst = max((float(np.mean(v)) for v in touched.values() if v), default=0.0)
-    out["contact"] = {"share": float(np.mean(every)) if every else 0.0, "worst_strategy": worst}
+    by_strategy = {s: float(np.mean(v)) for s, v in touched.items() if v}
+    worst = max(by_strategy.values(), default=0.0)
+    share = float(np.mean(every)) if every else 0.0
+    out["contact"] = {"share": share, "worst_strategy": worst, "by_strategy": by_strategy}
     return out
 
 

@@ -121,6 +121,7 @@ def test_contacts_count_in_the_strategy_where_people_touch_the_robot_most():
     rows = [trial("PL", 0.12), trial("PL", 0.9), *(trial(s, 0.9) for s in ("SM", "SM", "NL", "NL"))]
     contact = cell_means(rows)["contact"]
     assert contact["share"] == pytest.approx(1 / 6) and contact["worst_strategy"] == pytest.approx(0.5)
+    assert contact["by_strategy"] == {"NL": 0.0, "PL": 0.5, "SM": 0.0}
     exact = {m: {s: v[0] for s, v in cells.items()} for m, cells in STUDY1.items()} | {"walking_speed": {"all": 1.11}}
     assert loss({**exact, "contact": contact}) == pytest.approx(400.0 * 0.5), "PL's half, not a sixth overall"
 
