@@ -85,16 +85,12 @@ def run_study(definition, *, participants: int, traversals: int | None, level: s
     return report, wall, study.results
 
 
-def conflict_shares(results) -> dict[str, float | None]:
-    """Per strategy, the mean share of a trial's encounters in conflict (what R_robot is computed on)."""
-    shares = cell_means(results)[CONFLICT_SHARE]
-    return {s: (round(v, 3) if math.isfinite(v) else None) for s, v in shares.items()}
-
-
-def contact_shares(results) -> dict[str, float]:
-    """Per strategy, the share of trials in which the person touched the robot (separation at or under the
-    combined radius): the paper's people did not walk into the robot."""
-    return {s: round(v, 3) for s, v in cell_means(results)["contact"]["by_strategy"].items()}
+def shares(results) -> tuple[dict[str, float | None], dict[str, float]]:
+    """Per strategy, the mean share of a trial's encounters in conflict (what R_robot is computed on), and the
+    share of trials in which the person touched the robot (the paper's people did not walk into it)."""
+    means = cell_means(results)
+    conflict = {s: (round(v, 3) if math.isfinite(v) else None) for s, v in means[CONFLICT_SHARE].items()}
+    return conflict, {s: round(v, 3) for s, v in means["contact"]["by_strategy"].items()}
 
 
 def same_order(means: dict[str, float], groups: list[list[str]]) -> bool:
@@ -158,9 +154,8 @@ def main(argv: list[str] | None = None) -> None:
         f"{STUDY1_LETTERS[RR]}, same groups: {same_letter_groups(letters_rr, STUDY1_LETTERS[RR])})",
         file=sys.stderr,
     )
-    conflict1 = conflict_shares(results1)
+    conflict1, contact1 = shares(results1)
     print(f"study1 encounters in conflict (R_robot's base) {conflict1}", file=sys.stderr)
-    contact1 = contact_shares(results1)
     print(f"study1 trials with a contact {contact1}", file=sys.stderr)
     print(f"study1: {len(results1)} trials in {wall1:.1f} s", file=sys.stderr)
 
@@ -177,8 +172,8 @@ def main(argv: list[str] | None = None) -> None:
             f"{same_order(sim, STUDY2_ORDER[measure])}",
             file=sys.stderr,
         )
-    print(f"study2 encounters in conflict {conflict_shares(results2)}", file=sys.stderr)
-    contact2 = contact_shares(results2)
+    conflict2, contact2 = shares(results2)
+    print(f"study2 encounters in conflict {conflict2}", file=sys.stderr)
     print(f"study2 trials with a contact {contact2}", file=sys.stderr)
     print(f"study2: {len(results2)} trials in {wall2:.1f} s", file=sys.stderr)
 

@@ -129,7 +129,8 @@ class Recorder:
         bus: the server's telemetry bus.
         session_factory: a callable returning a new SQLModel ``Session`` (``db.make_session_factory``).
         commit_interval: longest time (s) a received frame waits before its batch is committed.
-        behind_threshold: frames waiting beyond which a ``recorder_behind`` event is written.
+        behind_threshold: frames waiting beyond which a ``recorder_behind`` event is written; None for a
+            producer that publishes whole trials at once (a virtual study), whose backlog is by design.
         retry_interval: first wait (s) before retrying after a database error; doubles up to 5 s.
         on_commit: called on the recorder's thread after each committed batch with a ``CommitInfo``
             (for the console's status panel and tests); an exception in it is logged and ignored.
@@ -142,7 +143,7 @@ class Recorder:
         session_factory: Callable[[], Session],
         *,
         commit_interval: float = 0.25,
-        behind_threshold: int = 100,
+        behind_threshold: int | None = 100,
         retry_interval: float = 0.2,
         on_commit: Callable[[CommitInfo], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
@@ -150,8 +151,10 @@ class Recorder:
         self.bus = bus
         self.session_factory = session_factory
         self.commit_interval = _check_positive("commit_interval", commit_interval)
-        if isinstance(behind_threshold, bool) or not isinstance(behind_threshold, int) or behind_threshold < 1:
-            raise ValueError(f"behind_threshold must be an integer >= 1, got {behind_threshold!r}")
+        if behind_threshold is not None and (
+            isinstance(behind_threshold, bool) or not isinstance(behind_threshold, int) or behind_threshold < 1
+        ):
+            raise ValueError(f"behind_threshold must be an integer >= 1 or None, got {behind_threshold!r}")
         self.behind_threshold = behind_threshold
         self.retry_interval = _check_positive("retry_interval", retry_interval)
         self.on_commit = on_commit
@@ -325,6 +328,8 @@ class Recorder:
 
     def _note_backlog(self, now: float) -> None:
         """Mark trials behind / caught up (called with the lock held)."""
+        if self.behind_threshold is None:
+            return
         waiting = sum(len(p.frames) for p in self._pending.values())
         if self._subscription is not None:
             waiting += self._subscription.backlog
@@ -357,7 +362,7 @@ class Recorder:
 
     def _check_caught_up(self) -> None:
         backlog = self._subscription.backlog if self._subscription is not None else 0
-        if backlog >= self.behind_threshold / 2:
+        if self.behind_threshold is None or backlog >= self.behind_threshold / 2:
             return
         now = self.clock()
         with self._lock:

@@ -38,9 +38,6 @@ from server.virtual.response_models import RESPONSE_MODELS
 from server.virtual.responses import Experience, PaperOrdinal, Respondent, answer_due_questionnaires
 
 ACTOR = "virtual-study"
-VIRTUAL_BACKLOG = 10**9
-"""Frames the virtual study's recorder may hold before it calls itself behind: more than any trial has, since
-each simulated trial is published whole (``recorder.flush`` bounds how long its commit may take instead)."""
 DISTRACTED_LEVELS = ("distraction", "distracted")
 
 
@@ -152,8 +149,8 @@ def run_virtual_study(
     out = VirtualStudy(study_id, name, [code for _, code, _, _ in people])
     bus = TelemetryBus()
     # A simulated trial reaches the recorder whole, thousands of frames at once: a backlog by design, not a
-    # recorder falling behind a live robot, so it must not write recorder_behind events into virtual trials.
-    recorder = Recorder(bus, session_factory, behind_threshold=VIRTUAL_BACKLOG)
+    # recorder falling behind a live robot, so no recorder_behind events (recorder.flush bounds each commit).
+    recorder = Recorder(bus, session_factory, behind_threshold=None)
     recorder.start()
     try:
         for index, (pid, code, level, _) in enumerate(people):
