@@ -322,15 +322,28 @@ def test_the_trial_page_follows_the_running_trial_and_shows_its_results_when_it_
     assert "trial.mcap" in view.locator("#downloads a").nth(6).get_attribute("href")
     # the measures table, or a note saying why there is none: whichever is shown (the other stays hidden)
     view.locator("#m-note:visible, #m-trial tbody tr:visible").first.wait_for(timeout=60_000)
+
     # the events list: every recorded event once, runs of one kind folded into a line with their count
-    recorded = [e["kind"] for e in view.request.get(f"{base}/api/trials/{trial_id}/events").json()["data"]]
-    recorded = [kind for kind in recorded if kind != "trial_config"]
-    items = view.locator("#events li")
-    expect(items.last).to_contain_text(recorded[-1])
-    lines = items.all_inner_texts()
-    counts = [int(c) for c in items.evaluate_all("(nodes) => nodes.map((n) => n.dataset.count)")]
+    def listed_and_recorded():
+        recorded = [e["kind"] for e in view.request.get(f"{base}/api/trials/{trial_id}/events").json()["data"]]
+        rows = view.evaluate(
+            "() => [...document.querySelectorAll('#events li')].map((n) => [n.innerText, +n.dataset.count])"
+        )
+        return rows, [kind for kind in recorded if kind != "trial_config"]
+
+    def in_step():
+        rows, recorded = listed_and_recorded()
+        return sum(n for _, n in rows) == len(recorded)
+
+    # the page reloads its record when the trial ends: the list may trail the database by that reload
+    wait_for(in_step, 20.0, "the events list to show every recorded event")
+    rows, recorded = listed_and_recorded()
+    lines, counts = [line for line, _ in rows], [n for _, n in rows]
     kinds = [re.sub(r" ×\d+$", "", line).split()[-1] for line in lines]
-    assert sum(counts) == len(recorded) and len(lines) < len(recorded)
-    assert all(a != b for a, b in zip(kinds, kinds[1:], strict=False))
+    assert sum(counts) == len(recorded) and len(lines) < len(recorded), (lines, recorded)
+    assert kinds[-1] == recorded[-1] and all(a != b for a, b in zip(kinds, kinds[1:], strict=False))
     assert all(line.endswith(f"×{n}") == (n > 1) for line, n in zip(lines, counts, strict=True))
+    for shown in (view, page):  # on a phone the trial and the participant page scroll down, never sideways
+        shown.set_viewport_size({"width": 390, "height": 844})
+        assert shown.evaluate("() => document.documentElement.scrollWidth") <= 390, shown.url
     assert errors == []
